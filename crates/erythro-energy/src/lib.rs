@@ -1,0 +1,1 @@
+//! Placeholder: the erythro-energy crate lands with its issue.

@@ -1,0 +1,1 @@
+//! Placeholder: the erythro-integrate crate lands with its issue.

@@ -1,0 +1,5 @@
+//! Project chores: `cargo xtask validate` and friends.
+
+fn main() -> anyhow::Result<()> {
+    Ok(())
+}
