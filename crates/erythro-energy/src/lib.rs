@@ -1,1 +1,54 @@
-//! Placeholder: the erythro-energy crate lands with its issue.
+//! The paper's membrane energy of the red blood cell and its analytic forces.
+//!
+//! Five terms (Eqs 1-12 of the paper, SI units throughout): stretching E_S of the edge
+//! springs, bending E_B of the hinges, the global and local area penalties E_A and E_a,
+//! and the volume penalty E_V by the paper's prism construction. A [`Model`] holds the
+//! enabled terms (modulus > 0) with the precomputed topology and reference state, and
+//! evaluates them together in one fused pass that shares the face normals and areas; each
+//! term is also an [`Energy`] of its own. Evaluations allocate nothing (scratch memory
+//! lives in a [`Workspace`]) and never fail: problems come back as a [`Status`]. Forces
+//! are `F = -grad`.
+//!
+//! ```
+//! use erythro_energy::{Model, Moduli, Status};
+//! use erythro_mesh::{TriMesh, nalgebra::{Point3, Vector3}};
+//! // A regular octahedron of radius R = 3.27 um as its own reference.
+//! let r = 3.27e-6;
+//! let p = vec![
+//!     Point3::new(r, 0.0, 0.0), Point3::new(-r, 0.0, 0.0),
+//!     Point3::new(0.0, r, 0.0), Point3::new(0.0, -r, 0.0),
+//!     Point3::new(0.0, 0.0, r), Point3::new(0.0, 0.0, -r),
+//! ];
+//! let f = vec![[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
+//!              [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+//! let mesh = TriMesh::new(p, f)?;
+//! let model = Model::new(&mesh, Moduli::paper())?;
+//! let mut ws = model.workspace();
+//! let mut grad = vec![Vector3::zeros(); model.n_vertices()];
+//! let ev = model.energy_and_gradient_into(mesh.positions(), &mut grad, &mut ws);
+//! assert_eq!(ev.status, Status::Ok);
+//! // Neighbouring outward normals meet at 70.53 deg: n1.n2 = 1/3, (1 - c)/(1 + c) = 1/2.
+//! let l = r * 2f64.sqrt();
+//! let e_b = 0.5 * 1e-11 * 12.0 * l * 0.5;
+//! assert!((ev.energies.e_b - e_b).abs() < 1e-12 * e_b);
+//! // Forces on the symmetric octahedron point radially.
+//! let f0 = -grad[0];
+//! assert!(f0.y.abs() < 1e-9 * f0.x.abs() && f0.z.abs() < 1e-9 * f0.x.abs());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod error;
+mod kernel;
+mod model;
+mod moduli;
+mod reference;
+mod status;
+pub mod terms;
+
+pub use error::EnergyError;
+pub use kernel::{DEGENERATE_SIN2, FOLD_TOLERANCE, Workspace};
+pub use model::{Model, PARALLEL_THRESHOLD, Parallelism};
+pub use moduli::Moduli;
+pub use reference::ReferenceState;
+pub use status::{Evaluation, Status, TermEnergies};
+pub use terms::{Bending, Energy, GlobalArea, LocalArea, Stretching, Volume};

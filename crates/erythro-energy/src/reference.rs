@@ -1,0 +1,49 @@
+//! The reference (rest) state of the membrane: rest lengths and rest areas.
+
+use erythro_mesh::TriMesh;
+
+/// Reference state computed once from a reference mesh (by default the initial sphere).
+///
+/// Holds the rest length L0 of every edge (m, in [`erythro_mesh::Topology::edges`] order),
+/// the rest area A_n0 of every face (m^2, in face order) and their sum A0 (m^2; the
+/// triangulated area, not 4 pi R^2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceState {
+    edge_lengths: Vec<f64>,
+    face_areas: Vec<f64>,
+    area: f64,
+}
+
+impl ReferenceState {
+    /// Measures the reference state of `mesh`.
+    pub fn from_mesh(mesh: &TriMesh) -> Self {
+        let edge_lengths = mesh.edge_lengths();
+        let face_areas: Vec<f64> = (0..mesh.n_faces())
+            .map(|f| {
+                let [a, b, c] = mesh.triangle(f);
+                0.5 * (b - a).cross(&(c - a)).norm()
+            })
+            .collect();
+        let area = face_areas.iter().sum();
+        Self {
+            edge_lengths,
+            face_areas,
+            area,
+        }
+    }
+
+    /// Rest length L0 of each edge (m), in topology edge order.
+    pub fn edge_lengths(&self) -> &[f64] {
+        &self.edge_lengths
+    }
+
+    /// Rest area A_n0 of each face (m^2).
+    pub fn face_areas(&self) -> &[f64] {
+        &self.face_areas
+    }
+
+    /// Total rest area A0 = sum of A_n0 (m^2).
+    pub fn area(&self) -> f64 {
+        self.area
+    }
+}
