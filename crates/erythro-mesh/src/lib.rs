@@ -23,6 +23,7 @@
 //! # Ok::<(), erythro_mesh::MeshError>(())
 //! ```
 
+pub mod comsol;
 pub mod error;
 pub mod topology;
 pub mod trimesh;

@@ -1,0 +1,34 @@
+//! Atomic file writes: a temporary file in the target's directory, then a rename.
+
+use crate::IoError;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+/// Runs `body` on a buffered temporary file next to `path` and renames it over `path` when
+/// everything succeeded. On any failure the temporary file is removed and `path` untouched.
+pub(crate) fn write<F>(path: &Path, body: F) -> Result<(), IoError>
+where
+    F: FnOnce(&mut dyn Write) -> std::io::Result<()>,
+{
+    let io_err = |source| IoError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let tmp = tempfile::Builder::new()
+        .prefix(".erythro-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(io_err)?;
+    {
+        let mut w = BufWriter::new(tmp.as_file());
+        body(&mut w).map_err(io_err)?;
+        w.flush().map_err(io_err)?;
+    }
+    tmp.as_file().sync_all().map_err(io_err)?;
+    tmp.persist(path).map_err(|e| io_err(e.error))?;
+    Ok(())
+}

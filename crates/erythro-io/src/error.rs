@@ -1,0 +1,79 @@
+//! The error type of every reader and writer.
+
+use crate::Format;
+use erythro_mesh::MeshError;
+use std::path::PathBuf;
+
+/// Why reading or writing a file failed. Every variant names the file; parse errors also
+/// name the line (1-based) and what is wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum IoError {
+    /// The file extension names no format erythro handles.
+    #[error(
+        "{path}: unsupported format (extension {extension:?}; expected ply, stl, obj, off, vtk, vtu, dat or mphtxt)"
+    )]
+    UnsupportedFormat {
+        /// The file.
+        path: PathBuf,
+        /// Its extension (lower case).
+        extension: String,
+    },
+    /// erythro writes this format but does not read it.
+    #[error("{path}: erythro writes {format:?} files but does not read them")]
+    WriteOnly {
+        /// The file.
+        path: PathBuf,
+        /// Its format.
+        format: Format,
+    },
+    /// The operating system failed to open, read, write or rename a file.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file's content is malformed.
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number (0 when the format has no lines, e.g. binary data).
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The file parsed, but its triangles are not a valid mesh.
+    #[error("{path}: not a valid mesh: {source}")]
+    Mesh {
+        /// The file.
+        path: PathBuf,
+        /// What the validation found.
+        #[source]
+        source: MeshError,
+    },
+    /// A point-data field has the wrong number of entries.
+    #[error("{path}: point data {name:?} has {len} entries but the mesh has {n_vertices} vertices")]
+    PointDataLength {
+        /// The file being written.
+        path: PathBuf,
+        /// The field.
+        name: String,
+        /// Its number of entries.
+        len: usize,
+        /// Number of vertices.
+        n_vertices: usize,
+    },
+    /// A point-data field name is empty, repeated or contains whitespace or quotes.
+    #[error(
+        "{path}: invalid point data name {name:?} (must be non-empty, unique, without spaces or quotes)"
+    )]
+    PointDataName {
+        /// The file being written.
+        path: PathBuf,
+        /// The name.
+        name: String,
+    },
+}
