@@ -275,7 +275,8 @@ fn face_pass(
         let len2 = nn.norm_squared();
         let len = len2.sqrt();
         let area = 0.5 * len;
-        if len2 > DEGENERATE_SIN2 * e1.norm_squared() * e2.norm_squared() {
+        let threshold = DEGENERATE_SIN2 * e1.norm_squared() * e2.norm_squared();
+        if len2 > threshold {
             let inv = 1.0 / len;
             *g = FaceGeo {
                 n: nn * inv,
@@ -288,7 +289,10 @@ fn face_pass(
                 len,
                 inv_len: 0.0,
             };
-            s.degenerate = s.degenerate.min(start + i);
+            // NaN coordinates are not a degenerate face: they surface as Status::NonFinite.
+            if len2 <= threshold {
+                s.degenerate = s.degenerate.min(start + i);
+            }
         }
         s.area += area;
         // Prism construction (Eqs 11-12): signed projected xy area N_z / 2 times mean z.

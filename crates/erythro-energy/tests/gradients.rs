@@ -1,0 +1,347 @@
+//! Finite-difference gradient checks, invariants and failure reporting of every term.
+
+mod common;
+
+use common::{R, icosphere, perturbed};
+use erythro_energy::{Energy, Model, Moduli, Parallelism, Status, Workspace};
+use erythro_mesh::TriMesh;
+use erythro_mesh::nalgebra::{Point3, Rotation3, Vector3};
+
+/// A model of the paper's moduli on a subdivided icosahedron, and a perturbed state of it.
+fn setup(subdivisions: usize, seed: u64) -> (TriMesh, Model, Vec<Point3<f64>>) {
+    let mesh = icosphere(subdivisions, R);
+    let model = Model::new(&mesh, Moduli::paper()).unwrap();
+    // 3 % of R per coordinate: every term is well away from its minimum.
+    let x = perturbed(&mesh, 0.03 * R, seed);
+    (mesh, model, x)
+}
+
+fn gradient(term: &dyn Energy, x: &[Point3<f64>], ws: &mut Workspace) -> Vec<Vector3<f64>> {
+    let mut g = vec![Vector3::zeros(); x.len()];
+    let (_, status) = term.energy_and_accumulate_gradient(x, &mut g, ws);
+    assert_eq!(status, Status::Ok);
+    g
+}
+
+fn max_norm(g: &[Vector3<f64>]) -> f64 {
+    g.iter().map(|v| v.norm()).fold(0.0, f64::max)
+}
+
+/// Central differences with step eps^(1/3) times the edge length, every coordinate.
+fn check_fd(name: &str, subdivisions: usize, seed: u64) {
+    let (mesh, model, x) = setup(subdivisions, seed);
+    let term = model.term(name).unwrap();
+    let mut ws = model.workspace();
+    let g = gradient(term, &x, &mut ws);
+    let g_max = max_norm(&g);
+    assert!(g_max > 0.0, "{name}: zero gradient on a perturbed mesh");
+    let edge = mesh.edge_lengths().iter().sum::<f64>() / mesh.topology().n_edges() as f64;
+    let h = f64::EPSILON.cbrt() * edge;
+    let mut worst = 0.0f64;
+    let mut xp = x.clone();
+    for v in 0..x.len() {
+        for c in 0..3 {
+            xp[v][c] = x[v][c] + h;
+            let (ep, _) = term.energy(&xp, &mut ws);
+            xp[v][c] = x[v][c] - h;
+            let (em, _) = term.energy(&xp, &mut ws);
+            xp[v][c] = x[v][c];
+            let fd = (ep - em) / (2.0 * h);
+            worst = worst.max((fd - g[v][c]).abs());
+        }
+    }
+    eprintln!(
+        "{name}: worst finite-difference error / largest entry = {:.2e}",
+        worst / g_max
+    );
+    assert!(
+        worst <= 1e-7 * g_max,
+        "{name}: finite-difference error {worst:e} vs largest entry {g_max:e}"
+    );
+}
+
+/// One finite-difference test per term, on two meshes and seeds.
+macro_rules! fd_tests {
+    ($($test:ident => $name:literal),* $(,)?) => {$(
+        #[test]
+        fn $test() {
+            check_fd($name, 1, 7);
+            check_fd($name, 2, 11);
+        }
+    )*};
+}
+
+fd_tests! {
+    fd_stretching => "E_S",
+    fd_bending => "E_B",
+    fd_global_area => "E_A",
+    fd_local_area => "E_a",
+    fd_volume => "E_V",
+}
+
+#[test]
+fn fused_model_equals_sum_of_terms() {
+    let (_, model, x) = setup(2, 3);
+    let mut ws = model.workspace();
+    let mut g = vec![Vector3::zeros(); x.len()];
+    let ev = model.energy_and_gradient_into(&x, &mut g, &mut ws);
+    assert_eq!(ev.status, Status::Ok);
+    let mut sum = vec![Vector3::zeros(); x.len()];
+    let mut e_sum = 0.0;
+    for ((name, e), term) in ev.energies.named().into_iter().zip(model.terms()) {
+        assert_eq!(term.name(), name);
+        let (te, st) = term.energy_and_accumulate_gradient(&x, &mut sum, &mut ws);
+        assert_eq!(st, Status::Ok);
+        assert!((te - e).abs() <= 1e-13 * e.abs(), "{name}");
+        e_sum += te;
+    }
+    assert!((e_sum - ev.energies.total()).abs() <= 1e-13 * e_sum);
+    let err = g
+        .iter()
+        .zip(&sum)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(err <= 1e-13 * max_norm(&g));
+    // Energy-only and gradient-only agree with the combined call.
+    let e_only = model.energy(&x, &mut ws);
+    assert_eq!(e_only.status, Status::Ok);
+    for (a, b) in e_only.energies.named().iter().zip(ev.energies.named()) {
+        assert!((a.1 - b.1).abs() <= 1e-14 * b.1.abs(), "{}", a.0);
+    }
+    let mut g2 = vec![Vector3::new(1.0, 1.0, 1.0); x.len()];
+    assert_eq!(model.gradient_into(&x, &mut g2, &mut ws), Status::Ok);
+    assert_eq!(g, g2, "gradient_into overwrites");
+}
+
+#[test]
+fn disabled_terms_are_not_built() {
+    let mesh = icosphere(1, R);
+    let moduli = Moduli {
+        k_b: 0.0,
+        k_v: 0.0,
+        ..Moduli::paper()
+    };
+    let model = Model::new(&mesh, moduli).unwrap();
+    let names: Vec<_> = model.terms().map(|t| t.name()).collect();
+    assert_eq!(names, ["E_S", "E_A", "E_a"]);
+    let x = perturbed(&mesh, 0.03 * R, 5);
+    let ev = model.energy(&x, &mut model.workspace());
+    assert_eq!((ev.energies.e_b, ev.energies.e_v), (0.0, 0.0));
+    assert!(ev.energies.e_s > 0.0 && ev.energies.e_area > 0.0);
+}
+
+#[test]
+fn energies_are_invariant_under_rigid_motion() {
+    let (_, model, x) = setup(2, 21);
+    let mut ws = model.workspace();
+    let rot = Rotation3::from_euler_angles(0.3, -1.1, 2.0);
+    let shift = Vector3::new(4.0e-6, -2.5e-6, 7.0e-6);
+    let moved: Vec<_> = x.iter().map(|p| rot * p + shift).collect();
+    let a = model.energy(&x, &mut ws).energies;
+    let b = model.energy(&moved, &mut ws).energies;
+    for (ea, eb) in a.named().iter().zip(b.named()) {
+        assert!(
+            (ea.1 - eb.1).abs() <= 1e-9 * ea.1.abs(),
+            "{}: {:e} vs {:e}",
+            ea.0,
+            ea.1,
+            eb.1
+        );
+    }
+}
+
+#[test]
+fn forces_sum_to_zero_and_exert_no_torque() {
+    let (_, model, x) = setup(2, 33);
+    let mut ws = model.workspace();
+    // Off-centre, so the torque check is not helped by symmetry about the origin.
+    let x: Vec<_> = x
+        .iter()
+        .map(|p| p + Vector3::new(1e-6, 2e-6, -3e-6))
+        .collect();
+    for term in model.terms() {
+        let g = gradient(term, &x, &mut ws);
+        let g_max = max_norm(&g);
+        let net: Vector3<f64> = g.iter().sum();
+        let torque: Vector3<f64> = x.iter().zip(&g).map(|(p, f)| p.coords.cross(f)).sum();
+        let arm = x.iter().map(|p| p.coords.norm()).fold(0.0, f64::max);
+        assert!(
+            net.norm() <= 1e-11 * g_max * x.len() as f64,
+            "{}: net {net:?}",
+            term.name()
+        );
+        assert!(
+            torque.norm() <= 1e-11 * g_max * arm * x.len() as f64,
+            "{}: torque {torque:?}",
+            term.name()
+        );
+    }
+}
+
+#[test]
+fn reference_mesh_has_no_stretching_or_area_energy() {
+    let mesh = icosphere(2, R);
+    let model = Model::new(&mesh, Moduli::paper()).unwrap();
+    let mut ws = model.workspace();
+    let x = mesh.positions();
+    let mut g_b = vec![Vector3::zeros(); x.len()];
+    model
+        .term("E_B")
+        .unwrap()
+        .accumulate_gradient(x, &mut g_b, &mut ws);
+    let scale = max_norm(&g_b);
+    for name in ["E_S", "E_A", "E_a"] {
+        let term = model.term(name).unwrap();
+        let (e, st) = term.energy(x, &mut ws);
+        assert_eq!(st, Status::Ok);
+        // Round-off only: an energy of a force eps * scale over the radius.
+        assert!(
+            e.abs() <= 1e-14 * scale * R,
+            "{name} = {e:e} J on the reference mesh"
+        );
+        let g = gradient(term, x, &mut ws);
+        assert!(
+            max_norm(&g) <= 1e-12 * scale,
+            "{name}: force {:e} N",
+            max_norm(&g)
+        );
+    }
+}
+
+#[test]
+fn prism_volume_equals_divergence_theorem_volume() {
+    for (n, seed) in [(1, 1), (2, 2), (3, 3)] {
+        let mesh = icosphere(n, R);
+        let model = Model::new(&mesh, Moduli::paper()).unwrap();
+        let mut ws = model.workspace();
+        let x: Vec<_> = perturbed(&mesh, 0.05 * R, seed)
+            .into_iter()
+            .map(|p| p + Vector3::new(3e-6, -5e-6, 8e-6))
+            .collect();
+        model.energy(&x, &mut ws);
+        let div = mesh.with_positions(x).unwrap().volume();
+        assert!(
+            (ws.last_volume() - div).abs() <= 1e-12 * div,
+            "prism {:e} vs divergence {div:e}",
+            ws.last_volume()
+        );
+    }
+}
+
+#[test]
+fn serial_and_parallel_agree() {
+    let (_, model, x) = setup(3, 44);
+    let serial = model.clone().with_parallelism(Parallelism::Serial);
+    let parallel = model.with_parallelism(Parallelism::Parallel);
+    assert!(!serial.is_parallel() && parallel.is_parallel());
+    let (mut ws_s, mut ws_p) = (serial.workspace(), parallel.workspace());
+    let mut g_s = vec![Vector3::zeros(); x.len()];
+    let mut g_p = vec![Vector3::zeros(); x.len()];
+    let a = serial.energy_and_gradient_into(&x, &mut g_s, &mut ws_s);
+    let b = parallel.energy_and_gradient_into(&x, &mut g_p, &mut ws_p);
+    assert_eq!((a.status, b.status), (Status::Ok, Status::Ok));
+    for (ea, eb) in a.energies.named().iter().zip(b.energies.named()) {
+        assert!((ea.1 - eb.1).abs() <= 1e-12 * ea.1.abs(), "{}", ea.0);
+    }
+    let err = g_s
+        .iter()
+        .zip(&g_p)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        err <= 1e-12 * max_norm(&g_s),
+        "serial/parallel gradient differ by {err:e}"
+    );
+    let e = parallel.energy(&x, &mut ws_p);
+    assert!((e.energies.total() - a.energies.total()).abs() <= 1e-12 * a.energies.total());
+}
+
+fn octahedron() -> TriMesh {
+    let r = R;
+    let p = vec![
+        Point3::new(r, 0.0, 0.0),
+        Point3::new(-r, 0.0, 0.0),
+        Point3::new(0.0, r, 0.0),
+        Point3::new(0.0, -r, 0.0),
+        Point3::new(0.0, 0.0, r),
+        Point3::new(0.0, 0.0, -r),
+    ];
+    let f = vec![
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    TriMesh::new(p, f).unwrap()
+}
+
+#[test]
+fn folded_hinge_is_reported_with_finite_numbers() {
+    let mesh = octahedron();
+    let topo = mesh.topology();
+    // Moving the pole 5 onto the pole 4 folds the four equatorial hinges flat: n2 = -n1.
+    let mut x = mesh.positions().to_vec();
+    x[5] = x[4];
+    for par in [Parallelism::Serial, Parallelism::Parallel] {
+        let model = Model::new(&mesh, Moduli::paper())
+            .unwrap()
+            .with_parallelism(par);
+        let mut ws = model.workspace();
+        let mut g = vec![Vector3::zeros(); 6];
+        let ev = model.energy_and_gradient_into(&x, &mut g, &mut ws);
+        match ev.status {
+            Status::FoldedHinge { hinge, cos } => {
+                let fold = topo.hinges()[hinge];
+                assert!([fold.k, fold.l].contains(&4) && [fold.k, fold.l].contains(&5));
+                assert!(cos <= -1.0 + 1e-12);
+            }
+            other => panic!("expected a folded hinge, got {other:?}"),
+        }
+        assert!(ev.energies.total().is_finite());
+        assert!(g.iter().all(|v| v.iter().all(|c| c.is_finite())));
+    }
+}
+
+#[test]
+fn degenerate_face_and_nan_are_reported() {
+    let mesh = octahedron();
+    let model = Model::new(&mesh, Moduli::paper()).unwrap();
+    let mut ws = model.workspace();
+    let mut g = vec![Vector3::zeros(); 6];
+    // Vertex 4 onto the midpoint of edge (0, 2): face (0, 2, 4) has zero area.
+    let mut x = mesh.positions().to_vec();
+    x[4] = Point3::from((x[0].coords + x[2].coords) * 0.5);
+    let ev = model.energy_and_gradient_into(&x, &mut g, &mut ws);
+    assert_eq!(ev.status, Status::DegenerateFace { face: 0 });
+    assert!(ev.energies.total().is_finite());
+    assert!(g.iter().all(|v| v.iter().all(|c| c.is_finite())));
+
+    let mut x = mesh.positions().to_vec();
+    x[3].y = f64::NAN;
+    let ev = model.energy_and_gradient_into(&x, &mut g, &mut ws);
+    assert_eq!(ev.status, Status::NonFinite);
+    assert_eq!(model.energy(&x, &mut ws).status, Status::NonFinite);
+}
+
+#[test]
+fn reference_must_share_connectivity() {
+    let a = icosphere(1, R);
+    let b = icosphere(2, R);
+    assert!(matches!(
+        Model::with_reference(&a, &b, Moduli::paper()),
+        Err(erythro_energy::EnergyError::VertexCount { .. })
+    ));
+    let scaled = a
+        .with_positions(a.positions().iter().map(|p| p * 1.1).collect())
+        .unwrap();
+    let model = Model::with_reference(&a, &scaled, Moduli::paper()).unwrap();
+    let ev = model.energy(a.positions(), &mut model.workspace());
+    assert!(
+        ev.energies.e_s > 0.0,
+        "a smaller mesh than its reference is stretched"
+    );
+}
