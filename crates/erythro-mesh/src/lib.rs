@@ -3,7 +3,35 @@
 //!
 //! Every length is in metres. A [`TriMesh`] can only be made by a fallible constructor
 //! that checks it is a closed, outward, connected genus-0 2-manifold, so downstream code
-//! (energies, integrators, writers) can rely on it.
+//! (energies, integrators, writers) can rely on it. Its [`Topology`] (edges, hinges, vertex
+//! adjacency) is built once, by that constructor.
+//!
+//! - [`generate`]: [`uniform_sphere`] (exact node count, near-uniform triangles: the paper's
+//!   774-node sphere), [`geodesic`] (icosahedral, any Goldberg-Coxeter pair) and
+//!   [`evans_fung`] (the 1972 biconcave disc).
+//! - [`measure`](mod@measure): area, volume, reduced volume, principal frame, diameter,
+//!   thicknesses, biconcavity and the distance to the Evans-Fung profile.
+//!
+//! The paper's sphere, measured, and the Evans-Fung disc it should relax towards:
+//!
+//! ```
+//! use erythro_mesh::{EvansFung, evans_fung, measure, uniform_sphere};
+//! let sphere = uniform_sphere(774, 3.27e-6)?;
+//! assert_eq!((sphere.n_vertices(), sphere.n_faces()), (774, 1544));
+//! assert_eq!(sphere.topology().n_edges(), 2316);
+//! let s = measure(&sphere)?;
+//! assert!((s.reduced_volume - 1.0).abs() < 0.01);
+//! assert!(!s.biconcave);
+//!
+//! let disc = evans_fung(774, &EvansFung::evans_fung_1972())?;
+//! let d = measure(&disc)?;
+//! assert!(d.biconcave);
+//! assert!((d.diameter - 7.82e-6).abs() < 0.05e-6);
+//! assert!((d.reduced_volume - 0.644).abs() < 0.01);
+//! # Ok::<(), erythro_mesh::MeshError>(())
+//! ```
+//!
+//! A mesh of your own is validated on construction:
 //!
 //! ```
 //! use erythro_mesh::TriMesh;
@@ -25,10 +53,16 @@
 
 pub mod comsol;
 pub mod error;
+pub mod generate;
+pub mod measure;
 pub mod topology;
 pub mod trimesh;
 
 pub use error::MeshError;
+pub use generate::{
+    EvansFung, EvansFungMapping, evans_fung, geodesic, map_to_evans_fung, uniform_sphere,
+};
+pub use measure::{MeasureOptions, Shape, ThicknessProfile, measure, measure_with};
 pub use nalgebra;
 pub use topology::{Adjacency, Hinge, NO_FACE, Topology};
 pub use trimesh::{MeshOptions, TriMesh, signed_volume};

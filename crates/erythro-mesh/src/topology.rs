@@ -64,7 +64,7 @@ impl Adjacency {
 
 /// Edges, hinges and adjacency of a triangle mesh.
 ///
-/// Built once from the faces (see [`Topology::from_faces`]) and never inside a force loop.
+/// Built once from the faces (see [`Topology::new`]) and never inside a force loop.
 /// Edges are unique and undirected, stored with the smaller index first and sorted, so the
 /// same faces always give the same edge order.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -87,7 +87,38 @@ pub(crate) enum EdgeDefect {
     NonManifold { a: u32, b: u32, faces: Vec<usize> },
 }
 
+impl EdgeDefect {
+    pub(crate) fn into_error(self) -> crate::MeshError {
+        match self {
+            EdgeDefect::NonManifold { a, b, faces } => crate::MeshError::NonManifoldEdge {
+                a,
+                b,
+                n_faces: faces.len(),
+                faces: faces.into_iter().take(3).collect(),
+            },
+        }
+    }
+}
+
 impl Topology {
+    /// Builds the topology of consistently oriented `faces` over `n_vertices` vertices.
+    ///
+    /// Checks that every index is in range and every edge has at most two faces
+    /// ([`crate::MeshError::IndexOutOfRange`], [`crate::MeshError::NonManifoldEdge`]); the
+    /// rest of the validation is [`crate::TriMesh`]'s.
+    pub fn new(n_vertices: usize, faces: &[[u32; 3]]) -> Result<Self, crate::MeshError> {
+        for (f, tri) in faces.iter().enumerate() {
+            if let Some(&index) = tri.iter().find(|&&i| i as usize >= n_vertices) {
+                return Err(crate::MeshError::IndexOutOfRange {
+                    face: f,
+                    index,
+                    n_vertices,
+                });
+            }
+        }
+        Self::from_faces(n_vertices, faces).map_err(EdgeDefect::into_error)
+    }
+
     /// Builds the topology of `faces` over `n_vertices` vertices.
     ///
     /// The faces must index existing vertices and be consistently oriented for the hinges to

@@ -118,16 +118,12 @@ impl TriMesh {
         check_indices(&faces, n)?;
         check_degenerate(&positions, &faces, options.degenerate_tolerance)?;
         check_referenced(&faces, n)?;
+        // Before the topology: a seam of duplicated vertices is then reported as such rather
+        // than as an open surface.
+        check_duplicates(&positions, options.duplicate_tolerance)?;
 
         orient_consistently(&mut faces, options.repair_orientation)?;
-        let topology = Topology::from_faces(n, &faces).map_err(|d| match d {
-            EdgeDefect::NonManifold { a, b, faces } => MeshError::NonManifoldEdge {
-                a,
-                b,
-                n_faces: faces.len(),
-                faces: faces.into_iter().take(3).collect(),
-            },
-        })?;
+        let topology = Topology::from_faces(n, &faces).map_err(EdgeDefect::into_error)?;
         check_connected(&topology)?;
 
         if let Some(&e) = topology.boundary_edges().first() {
@@ -151,7 +147,6 @@ impl TriMesh {
                 });
             }
         }
-        check_duplicates(&positions, options.duplicate_tolerance)?;
 
         let mut mesh = Self {
             positions,

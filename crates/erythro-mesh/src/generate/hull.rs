@@ -1,0 +1,275 @@
+//! Incremental 3-D convex hull of points on a sphere: their spherical Delaunay triangulation.
+//!
+//! Every point on a sphere is a vertex of the convex hull of the set, and the hull's faces are
+//! exactly the spherical Delaunay triangles, so this is how the generators triangulate. The
+//! points are inserted one by one in index order (deterministic); each new point finds a
+//! visible face by walking across the current hull towards its own direction, the visible
+//! region is grown by a breadth-first search and replaced by a fan to the new point.
+
+use crate::error::MeshError;
+use nalgebra::{Point3, Vector3};
+
+const NONE: u32 = u32::MAX;
+
+/// Hull faces of `points`, which must lie on a sphere centred at the origin (any radius),
+/// counter-clockwise seen from outside.
+///
+/// Fails with [`MeshError::InvalidParameter`] when the points are fewer than 4, not in
+/// general enough position to start a tetrahedron, or when a point ends up off the hull
+/// (coincident points).
+pub(crate) fn sphere_hull(points: &[Point3<f64>]) -> Result<Vec<[u32; 3]>, MeshError> {
+    let n = points.len();
+    let fail = |reason: String| MeshError::InvalidParameter {
+        name: "points",
+        value: format!("{n} points"),
+        reason,
+    };
+    if n < 4 {
+        return Err(fail("a hull needs at least 4 points".into()));
+    }
+    let p = |i: u32| points[i as usize].coords;
+    let orient = |a: u32, b: u32, c: u32, d: Vector3<f64>| {
+        let (pa, pb, pc) = (p(a), p(b), p(c));
+        (pb - pa).cross(&(pc - pa)).dot(&(d - pa))
+    };
+
+    // Start tetrahedron: the points farthest along four regular-tetrahedron directions, so
+    // that for points spread over a sphere the origin is well inside it (the walk below
+    // needs the origin inside the hull). First index wins ties: deterministic.
+    let scale = points.iter().map(|q| q.coords.norm()).fold(0.0, f64::max);
+    let flat = |t: [u32; 4]| orient(t[0], t[1], t[2], p(t[3])).abs() <= 1e-9 * scale.powi(3);
+    let dirs = [
+        Vector3::new(1.0, 1.0, 1.0),
+        Vector3::new(1.0, -1.0, -1.0),
+        Vector3::new(-1.0, 1.0, -1.0),
+        Vector3::new(-1.0, -1.0, 1.0),
+    ];
+    let mut tet = dirs.map(|t| argmax(n, |i| p(i).dot(&t)));
+    let distinct = (0..4).all(|i| (i + 1..4).all(|j| tet[i] != tet[j]));
+    if !distinct || flat(tet) {
+        // Fallback: a point, the farthest from it, from their line, from their plane.
+        let i0 = 0u32;
+        let i1 = argmax(n, |i| (p(i) - p(i0)).norm_squared());
+        let dir = (p(i1) - p(i0)).normalize();
+        let i2 = argmax(n, |i| {
+            let d = p(i) - p(i0);
+            (d - dir * d.dot(&dir)).norm_squared()
+        });
+        let i3 = argmax(n, |i| orient(i0, i1, i2, p(i)).abs());
+        tet = [i0, i1, i2, i3];
+        if i1 == i0 || i2 == i0 || flat(tet) {
+            return Err(fail("the points are coplanar".into()));
+        }
+    }
+    let [i0, i1, i2, i3] = tet;
+    let (a, b, c, d) = if orient(i0, i1, i2, p(i3)) < 0.0 {
+        (i0, i1, i2, i3)
+    } else {
+        (i0, i2, i1, i3)
+    };
+    // Faces of the tetrahedron, all seeing d's opposite side as inside.
+    let mut faces: Vec<[u32; 3]> = vec![[a, b, c], [a, d, b], [b, d, c], [c, d, a]];
+    let mut alive = vec![true; 4];
+    let mut nbr: Vec<[u32; 3]> = vec![[NONE; 3]; 4];
+    link_all(&faces, &mut nbr, &[0, 1, 2, 3]);
+
+    let mut visible = vec![0u32; 4]; // stamp of the insertion that marked a face visible
+    let mut stamp = 0u32;
+    let mut region: Vec<u32> = Vec::new();
+    let mut horizon: Vec<(u32, u32, u32)> = Vec::new(); // (a, b, outer face)
+    let mut last_face = 0u32;
+    for q in 0..n as u32 {
+        if q == a || q == b || q == c || q == d {
+            continue;
+        }
+        let pq = p(q);
+        let visible_from = |f: u32| {
+            let [x, y, z] = faces[f as usize];
+            orient(x, y, z, pq) > 0.0
+        };
+        // The walk finds the face in q's direction; should rounding or an origin on the start
+        // tetrahedron's boundary defeat it, scan for the face most facing q.
+        let start = match locate(&faces, &nbr, last_face, pq, &p) {
+            Some(f) if visible_from(f) => f,
+            _ => most_visible(&faces, &alive, pq, &p).ok_or_else(|| {
+                fail(format!(
+                    "point {q} is not outside the hull of the points before it (duplicate point?)"
+                ))
+            })?,
+        };
+        stamp += 1;
+        region.clear();
+        horizon.clear();
+        visible[start as usize] = stamp;
+        region.push(start);
+        let mut s = 0;
+        while s < region.len() {
+            let f = region[s];
+            s += 1;
+            for g in nbr[f as usize] {
+                if visible[g as usize] == stamp {
+                    continue;
+                }
+                let [x, y, z] = faces[g as usize];
+                if orient(x, y, z, pq) > 0.0 {
+                    visible[g as usize] = stamp;
+                    region.push(g);
+                }
+            }
+        }
+        for &f in &region {
+            for e in 0..3 {
+                let g = nbr[f as usize][e];
+                if visible[g as usize] != stamp {
+                    let t = faces[f as usize];
+                    horizon.push((t[e], t[(e + 1) % 3], g));
+                }
+            }
+            alive[f as usize] = false;
+        }
+        // New fan faces (a, b, q); link them to the outer faces and to each other.
+        let first_new = faces.len() as u32;
+        for &(ha, hb, g) in &horizon {
+            let nf = faces.len() as u32;
+            faces.push([ha, hb, q]);
+            alive.push(true);
+            visible.push(0);
+            nbr.push([g, NONE, NONE]);
+            let slot = (0..3)
+                .find(|&e| {
+                    let t = faces[g as usize];
+                    t[e] == hb && t[(e + 1) % 3] == ha
+                })
+                .ok_or_else(|| fail(format!("hull corrupted while inserting point {q}")))?;
+            nbr[g as usize][slot] = nf;
+        }
+        let n_new = horizon.len() as u32;
+        for k in 0..n_new {
+            let f = first_new + k;
+            let [_, hb, _] = faces[f as usize];
+            // The fan face starting at hb shares edge (hb, q).
+            let next = (0..n_new)
+                .map(|j| first_new + j)
+                .find(|&g| faces[g as usize][0] == hb)
+                .ok_or_else(|| fail(format!("visible region of point {q} is not a disc")))?;
+            nbr[f as usize][1] = next;
+            nbr[next as usize][2] = f;
+        }
+        last_face = first_new;
+    }
+    Ok(faces
+        .into_iter()
+        .zip(alive)
+        .filter_map(|(f, a)| a.then_some(f))
+        .collect())
+}
+
+fn argmax(n: usize, key: impl Fn(u32) -> f64) -> u32 {
+    let mut best = (0u32, f64::NEG_INFINITY);
+    for i in 0..n as u32 {
+        let k = key(i);
+        if k > best.1 {
+            best = (i, k);
+        }
+    }
+    best.0
+}
+
+/// Links the neighbours of the given faces among themselves (used for the start tetrahedron).
+fn link_all(faces: &[[u32; 3]], nbr: &mut [[u32; 3]], ids: &[u32]) {
+    for &f in ids {
+        for e in 0..3 {
+            let (x, y) = (faces[f as usize][e], faces[f as usize][(e + 1) % 3]);
+            for &g in ids {
+                let t = faces[g as usize];
+                if (0..3).any(|k| t[k] == y && t[(k + 1) % 3] == x) {
+                    nbr[f as usize][e] = g;
+                }
+            }
+        }
+    }
+}
+
+/// Finds a live face whose cone from the origin contains direction `q`, by walking from
+/// `start` across the edges whose great-circle plane separates the face from `q`. Gives up
+/// (`None`) when the walk takes too long: it cannot cycle on a Delaunay triangulation whose
+/// hull contains the origin, but rounding could make it.
+fn locate(
+    faces: &[[u32; 3]],
+    nbr: &[[u32; 3]],
+    start: u32,
+    q: Vector3<f64>,
+    p: &impl Fn(u32) -> Vector3<f64>,
+) -> Option<u32> {
+    let mut f = start;
+    let max_steps = 4 * faces.len().max(64);
+    'walk: for _ in 0..max_steps {
+        let t = faces[f as usize];
+        for e in 0..3 {
+            let (x, y) = (p(t[e]), p(t[(e + 1) % 3]));
+            if x.cross(&y).dot(&q) < 0.0 {
+                f = nbr[f as usize][e];
+                continue 'walk;
+            }
+        }
+        return Some(f);
+    }
+    None
+}
+
+/// The live face whose plane `q` is farthest above, if any.
+fn most_visible(
+    faces: &[[u32; 3]],
+    alive: &[bool],
+    q: Vector3<f64>,
+    p: &impl Fn(u32) -> Vector3<f64>,
+) -> Option<u32> {
+    let mut best = None;
+    let mut best_val = 0.0;
+    for (g, t) in faces.iter().enumerate() {
+        if !alive[g] {
+            continue;
+        }
+        let (pa, pb, pc) = (p(t[0]), p(t[1]), p(t[2]));
+        let v = (pb - pa).cross(&(pc - pa)).dot(&(q - pa));
+        if v > best_val {
+            best_val = v;
+            best = Some(g as u32);
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn octahedron_hull_has_eight_faces() {
+        let p = vec![
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(-1.0, 0.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(0.0, -1.0, 0.0),
+            Point3::new(0.0, 0.0, 1.0),
+            Point3::new(0.0, 0.0, -1.0),
+        ];
+        let f = sphere_hull(&p).unwrap();
+        assert_eq!(f.len(), 8);
+        assert!(crate::TriMesh::new(p, f).is_ok());
+    }
+
+    #[test]
+    fn duplicate_point_is_reported() {
+        let p = vec![
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(-1.0, 0.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(0.0, -1.0, 0.0),
+            Point3::new(0.0, 0.0, 1.0),
+            Point3::new(0.0, 0.0, 1.0),
+            Point3::new(0.0, 0.0, -1.0),
+        ];
+        assert!(sphere_hull(&p).is_err());
+    }
+}
