@@ -1,0 +1,87 @@
+//! Relaxes a sphere given as `nodes.txt` (x y z in m per line) and `faces.txt` (0-based
+//! i j k per line) with every method and prints one table row per method.
+//!
+//! `cargo run --release -p erythro-integrate --example relax -- <dir> [rel_tol] [methods] [lbfgs_memory]`
+
+use erythro_energy::{Model, Moduli};
+use erythro_integrate::nalgebra::Point3;
+use erythro_integrate::{
+    Executor, ForceTolerance, Method, MethodSettings, ModelProblem, Perturbation, SaddleCheck,
+    StopCriteria,
+};
+use erythro_mesh::{TriMesh, measure};
+use std::time::Instant;
+
+fn read_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
+        .collect()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = std::path::Path::new(args.get(1).expect("usage: relax <dir> [rel_tol] [methods]"));
+    let tol: f64 = args.get(2).map_or(1e-6, |s| s.parse().unwrap());
+    let methods: Vec<Method> = match args.get(3) {
+        Some(s) => s.split(',').map(|m| m.parse().unwrap()).collect(),
+        None => Method::ALL.to_vec(),
+    };
+    let x: Vec<Point3<f64>> = read_rows(&dir.join("nodes.txt"))
+        .into_iter()
+        .map(|r| Point3::new(r[0], r[1], r[2]))
+        .collect();
+    let f: Vec<[u32; 3]> = read_rows(&dir.join("faces.txt"))
+        .into_iter()
+        .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
+        .collect();
+    let mesh = TriMesh::new(x, f).expect("valid mesh");
+    let model = Model::new(&mesh, Moduli::paper()).expect("model");
+    println!(
+        "method | stop | steps | grad evals | energy evals | escapes | wall (s) | E (J) | V (um^3) | A (um^2) | D (um) | h_max (um) | h_centre (um)"
+    );
+    for method in methods {
+        let mut settings = MethodSettings::paper();
+        if let Some(m) = args.get(4) {
+            settings.lbfgs.memory = m.parse().unwrap();
+        }
+        let t = Instant::now();
+        let out = Executor::new(ModelProblem::new(&model), method.solver(&settings))
+            .with_criteria(
+                StopCriteria::default()
+                    .with_max_force(ForceTolerance::Relative(tol))
+                    .with_max_steps(2_000_000),
+            )
+            .with_perturbation(Some(Perturbation::default()))
+            .with_saddle_check(Some(SaddleCheck::default()))
+            .run(mesh.positions());
+        let wall = t.elapsed().as_secs_f64();
+        match out {
+            Ok(out) => {
+                let m = mesh
+                    .with_positions(out.state.x.clone())
+                    .expect("relaxed mesh");
+                let s = measure(&m).expect("measure");
+                println!(
+                    "{method} | {:?} | {} | {} | {} | {} | {wall:.3} | {:.7e} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | t={:.1} s, lambda_min={:?}",
+                    out.stop,
+                    out.state.iter,
+                    out.n_gradient_evals,
+                    out.n_energy_evals,
+                    out.saddle_escapes,
+                    out.energy.total,
+                    s.volume * 1e18,
+                    s.area * 1e12,
+                    s.diameter * 1e6,
+                    s.thickness_max * 1e6,
+                    s.thickness_centre * 1e6,
+                    out.state.time,
+                    out.lambda_min,
+                );
+            }
+            Err(e) => println!("{method} | error: {e}"),
+        }
+    }
+}

@@ -1,0 +1,365 @@
+//! L-BFGS (Nocedal 1980; Liu and Nocedal 1989) with a line search meeting the strong Wolfe
+//! conditions (Nocedal and Wright, Numerical Optimization, 2nd ed., Algorithms 3.5, 3.6 and
+//! 7.4).
+//!
+//! Written here rather than taken from argmin: on this problem (3N = 2322 unknowns, one
+//! force evaluation 10-50 us) argmin's L-BFGS costs about 70 us per iteration of its own
+//! (it allocates a new `Vec<f64>` per vector operation), more than the evaluation itself;
+//! this one allocates nothing after `init`. The numbers are in `docs/model.md`.
+
+use crate::error::IntegrateError;
+use crate::executor::Stop;
+use crate::perturb::rms_radius;
+use crate::problem::{Energy, Problem, as_flat, as_flat_mut, dot, vectors_as_flat};
+use crate::solver::Solver;
+use crate::state::State;
+use nalgebra::{Point3, Vector3};
+
+/// L-BFGS parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LbfgsParams {
+    /// Pairs (s, y) kept, default 10.
+    pub memory: usize,
+    /// Sufficient-decrease constant c1 of the Wolfe conditions, default `1e-4`.
+    pub c1: f64,
+    /// Curvature constant c2 of the strong Wolfe conditions, default 0.9.
+    pub c2: f64,
+    /// Evaluations allowed per line search, default 30.
+    pub max_evals: u32,
+    /// Largest node displacement of the first (steepest-descent) trial step, relative to
+    /// the RMS radius (dimensionless), default `1e-3`.
+    pub initial_step: f64,
+    /// Energy differences below this fraction of |E| are round-off (dimensionless),
+    /// default `1e-13`: below it the sufficient-decrease test is relaxed to the curvature test.
+    pub noise: f64,
+}
+
+impl Default for LbfgsParams {
+    fn default() -> Self {
+        Self {
+            memory: 10,
+            c1: 1e-4,
+            c2: 0.9,
+            max_evals: 30,
+            initial_step: 1e-3,
+            noise: 1e-13,
+        }
+    }
+}
+
+/// Limited-memory BFGS over the flat 3N coordinates.
+#[derive(Debug, Clone, Default)]
+pub struct Lbfgs {
+    /// Parameters.
+    pub params: LbfgsParams,
+    s: Vec<Vec<f64>>,
+    y: Vec<Vec<f64>>,
+    rho: Vec<f64>,
+    a: Vec<f64>,
+    len: usize,
+    head: usize,
+    d: Vec<f64>,
+    g_old: Vec<f64>,
+    xt: Vec<Point3<f64>>,
+    gt: Vec<Vector3<f64>>,
+    scale: f64,
+    stalled: bool,
+}
+
+/// A line-search point: step, energy, directional derivative.
+#[derive(Debug, Clone, Copy)]
+struct Pt {
+    a: f64,
+    f: f64,
+    d: f64,
+}
+
+impl Lbfgs {
+    /// L-BFGS with the default parameters.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets the parameters.
+    pub fn with_params(mut self, params: LbfgsParams) -> Self {
+        self.params = params;
+        self
+    }
+
+    /// Direction d = -H g by the two-loop recursion.
+    fn direction(&mut self, g: &[f64]) {
+        self.d.copy_from_slice(g);
+        let m = self.s.len();
+        for k in 0..self.len {
+            let i = (self.head + m - 1 - k) % m;
+            self.a[i] = self.rho[i] * dot(&self.s[i], &self.d);
+            let ai = self.a[i];
+            for (d, y) in self.d.iter_mut().zip(&self.y[i]) {
+                *d -= ai * y;
+            }
+        }
+        if self.len > 0 {
+            let i = (self.head + m - 1) % m;
+            let gamma = dot(&self.s[i], &self.y[i]) / dot(&self.y[i], &self.y[i]);
+            for d in &mut self.d {
+                *d *= gamma;
+            }
+        }
+        for k in 0..self.len {
+            let i = (self.head + m - self.len + k) % m;
+            let b = self.rho[i] * dot(&self.y[i], &self.d);
+            let c = self.a[i] - b;
+            for (d, s) in self.d.iter_mut().zip(&self.s[i]) {
+                *d += c * s;
+            }
+        }
+        for d in &mut self.d {
+            *d = -*d;
+        }
+    }
+
+    /// Evaluates phi(a) into the trial buffers; a failed evaluation is +infinity.
+    fn eval<P: Problem>(
+        &mut self,
+        problem: &mut P,
+        x: &[Point3<f64>],
+        a: f64,
+        last: &mut Option<Energy<P::Terms>>,
+    ) -> Pt {
+        for ((t, x), d) in as_flat_mut(&mut self.xt)
+            .iter_mut()
+            .zip(as_flat(x))
+            .zip(&self.d)
+        {
+            *t = x + a * d;
+        }
+        match problem.energy_and_gradient_into(&self.xt, &mut self.gt) {
+            Ok(e) if e.total.is_finite() => {
+                *last = Some(e);
+                Pt {
+                    a,
+                    f: e.total,
+                    d: dot(vectors_as_flat(&self.gt), &self.d),
+                }
+            }
+            _ => {
+                *last = None;
+                Pt {
+                    a,
+                    f: f64::INFINITY,
+                    d: f64::NAN,
+                }
+            }
+        }
+    }
+
+    /// A step meeting the strong Wolfe conditions from `alpha`, left in the trial buffers;
+    /// `None` when none was found within `max_evals`.
+    fn line_search<P: Problem>(
+        &mut self,
+        problem: &mut P,
+        x: &[Point3<f64>],
+        f0: f64,
+        d0: f64,
+        alpha: f64,
+    ) -> Option<(Pt, Energy<P::Terms>)> {
+        let mut last = None;
+        let p = self.params;
+        let noise = p.noise * f0.abs();
+        let armijo = |q: &Pt| q.f <= f0 + p.c1 * q.a * d0 || (q.f - f0).abs() <= noise;
+        let curvature = |q: &Pt| q.d.abs() <= -p.c2 * d0;
+        let mut prev = Pt {
+            a: 0.0,
+            f: f0,
+            d: d0,
+        };
+        let mut a = alpha;
+        let mut evals = 0;
+        let (mut lo, mut hi);
+        loop {
+            let q = self.eval(problem, x, a, &mut last);
+            evals += 1;
+            if !armijo(&q) || !q.d.is_finite() || (evals > 1 && q.f >= prev.f) {
+                (lo, hi) = (prev, q);
+                break;
+            }
+            if curvature(&q) {
+                return last.map(|e| (q, e));
+            }
+            if q.d >= 0.0 {
+                (lo, hi) = (q, prev);
+                break;
+            }
+            if evals >= p.max_evals {
+                return None;
+            }
+            prev = q;
+            a *= 2.0;
+        }
+        // Zoom between lo (satisfies sufficient decrease, lowest so far) and hi.
+        while evals < p.max_evals {
+            let a = interpolate(&lo, &hi);
+            let q = self.eval(problem, x, a, &mut last);
+            evals += 1;
+            if !armijo(&q) || !q.d.is_finite() || q.f >= lo.f && (q.f - lo.f).abs() > noise {
+                hi = q;
+            } else {
+                if curvature(&q) {
+                    return last.map(|e| (q, e));
+                }
+                if q.d * (hi.a - lo.a) >= 0.0 {
+                    hi = lo;
+                }
+                lo = q;
+            }
+            if (hi.a - lo.a).abs() <= 1e-14 * lo.a.abs().max(hi.a.abs()) {
+                break;
+            }
+        }
+        None
+    }
+
+    fn reset(&mut self) {
+        self.len = 0;
+        self.head = 0;
+    }
+}
+
+/// Minimiser of the cubic through two line-search points, kept inside the middle 80 % of
+/// the bracket (bisection when the cubic is not usable).
+fn interpolate(lo: &Pt, hi: &Pt) -> f64 {
+    let (a, b) = (lo.a.min(hi.a), lo.a.max(hi.a));
+    let w = b - a;
+    let mid = 0.5 * (lo.a + hi.a);
+    let t = if hi.f.is_finite() && hi.d.is_finite() {
+        let d1 = lo.d + hi.d - 3.0 * (lo.f - hi.f) / (lo.a - hi.a);
+        let disc = d1 * d1 - lo.d * hi.d;
+        if disc >= 0.0 {
+            let d2 = (hi.a - lo.a).signum() * disc.sqrt();
+            hi.a - (hi.a - lo.a) * (hi.d + d2 - d1) / (hi.d - lo.d + 2.0 * d2)
+        } else {
+            mid
+        }
+    } else {
+        // No usable information at hi (failed evaluation): pull back towards lo.
+        lo.a + 0.3 * (hi.a - lo.a)
+    };
+    if t.is_finite() {
+        t.clamp(a + 0.1 * w, b - 0.1 * w)
+    } else {
+        mid
+    }
+}
+
+impl<P: Problem> Solver<P> for Lbfgs {
+    fn name(&self) -> &'static str {
+        "lbfgs"
+    }
+
+    fn init(&mut self, problem: &mut P, state: &mut State<P::Terms>) -> Result<(), IntegrateError> {
+        let p = self.params;
+        if p.memory == 0 || !(0.0 < p.c1 && p.c1 < p.c2 && p.c2 < 1.0) {
+            return Err(IntegrateError::InvalidParameter {
+                name: "lbfgs memory / c1 / c2",
+                value: p.c1,
+                reason: "need memory >= 1 and 0 < c1 < c2 < 1",
+            });
+        }
+        let n3 = 3 * state.x.len();
+        self.s = vec![vec![0.0; n3]; p.memory];
+        self.y = vec![vec![0.0; n3]; p.memory];
+        self.rho = vec![0.0; p.memory];
+        self.a = vec![0.0; p.memory];
+        self.d = vec![0.0; n3];
+        self.g_old = vec![0.0; n3];
+        self.xt = state.x.clone();
+        self.gt = vec![Vector3::zeros(); state.x.len()];
+        self.scale = rms_radius(&state.x);
+        self.stalled = false;
+        self.reset();
+        if state.energy.is_none() {
+            let e = problem
+                .energy_and_gradient_into(&state.x, &mut state.grad)
+                .map_err(IntegrateError::InitialState)?;
+            state.energy = Some(e);
+        }
+        state.mass = None;
+        Ok(())
+    }
+
+    fn next_iter(
+        &mut self,
+        problem: &mut P,
+        state: &mut State<P::Terms>,
+    ) -> Result<(), IntegrateError> {
+        let f0 = match state.energy {
+            Some(e) => e.total,
+            None => {
+                let e = problem
+                    .energy_and_gradient_into(&state.x, &mut state.grad)
+                    .map_err(IntegrateError::InitialState)?;
+                state.energy = Some(e);
+                e.total
+            }
+        };
+        let mut tries = 0;
+        let (q, energy) = loop {
+            self.direction(vectors_as_flat(&state.grad));
+            let mut d0 = dot(vectors_as_flat(&state.grad), &self.d);
+            if d0.is_nan() || d0 >= 0.0 {
+                self.reset();
+                self.direction(vectors_as_flat(&state.grad));
+                d0 = dot(vectors_as_flat(&state.grad), &self.d);
+            }
+            let alpha = if self.len == 0 {
+                let dmax = self
+                    .d
+                    .chunks_exact(3)
+                    .map(|c| (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt())
+                    .fold(0.0, f64::max);
+                self.params.initial_step * self.scale / dmax.max(f64::MIN_POSITIVE)
+            } else {
+                1.0
+            };
+            if let Some(found) = self.line_search(problem, &state.x, f0, d0, alpha) {
+                break found;
+            }
+            tries += 1;
+            if self.len == 0 || tries > 1 {
+                // Steepest descent found no acceptable step either: round-off.
+                self.stalled = true;
+                return Ok(());
+            }
+            self.reset();
+        };
+        // Accept: s = a d, y = g_new - g_old.
+        let m = self.s.len();
+        let i = self.head;
+        self.g_old.copy_from_slice(vectors_as_flat(&state.grad));
+        for (s, d) in self.s[i].iter_mut().zip(&self.d) {
+            *s = q.a * d;
+        }
+        for ((y, gn), go) in self.y[i]
+            .iter_mut()
+            .zip(vectors_as_flat(&self.gt))
+            .zip(&self.g_old)
+        {
+            *y = gn - go;
+        }
+        let sy = dot(&self.s[i], &self.y[i]);
+        if sy > 1e-12 * dot(&self.s[i], &self.s[i]).sqrt() * dot(&self.y[i], &self.y[i]).sqrt() {
+            self.rho[i] = 1.0 / sy;
+            self.head = (self.head + 1) % m;
+            self.len = (self.len + 1).min(m);
+        }
+        std::mem::swap(&mut state.x, &mut self.xt);
+        std::mem::swap(&mut state.grad, &mut self.gt);
+        state.energy = Some(energy);
+        state.dt = q.a;
+        Ok(())
+    }
+
+    fn terminate(&self, _state: &State<P::Terms>) -> Option<Stop> {
+        self.stalled.then_some(Stop::RoundOff)
+    }
+}

@@ -1,0 +1,79 @@
+//! The adapter from the membrane [`Model`] of `erythro-energy` to a [`Problem`].
+
+use crate::problem::{Energy, EvalFailure, Problem};
+use erythro_energy::{Evaluation, Model, Status, TermEnergies, Workspace};
+use nalgebra::{Point3, Vector3};
+
+/// A [`Model`] with its scratch [`Workspace`], seen as a [`Problem`] whose terms are the
+/// paper's five energies.
+///
+/// A [`Status`] other than `Ok` (folded hinge, degenerate face, non-finite numbers) becomes
+/// an [`EvalFailure`], which the methods answer by backing off or stopping with an error.
+pub struct ModelProblem<'m> {
+    model: &'m Model,
+    ws: Workspace,
+}
+
+impl<'m> ModelProblem<'m> {
+    /// Wraps `model` with a fresh workspace.
+    pub fn new(model: &'m Model) -> Self {
+        Self {
+            model,
+            ws: model.workspace(),
+        }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &'m Model {
+        self.model
+    }
+}
+
+fn failure(status: Status) -> Result<(), EvalFailure> {
+    match status {
+        Status::Ok => Ok(()),
+        Status::FoldedHinge { hinge, cos } => Err(EvalFailure::FoldedHinge { hinge, cos }),
+        Status::DegenerateFace { face } => Err(EvalFailure::DegenerateFace { face }),
+        Status::NonFinite => Err(EvalFailure::NonFinite),
+    }
+}
+
+fn energy(ev: Evaluation) -> Result<Energy<TermEnergies>, EvalFailure> {
+    failure(ev.status)?;
+    let total = ev.energies.total();
+    if !total.is_finite() {
+        return Err(EvalFailure::NonFinite);
+    }
+    Ok(Energy {
+        total,
+        terms: ev.energies,
+    })
+}
+
+impl Problem for ModelProblem<'_> {
+    type Terms = TermEnergies;
+
+    fn n_vertices(&self) -> usize {
+        self.model.n_vertices()
+    }
+
+    fn gradient_into(
+        &mut self,
+        x: &[Point3<f64>],
+        grad: &mut [Vector3<f64>],
+    ) -> Result<(), EvalFailure> {
+        failure(self.model.gradient_into(x, grad, &mut self.ws))
+    }
+
+    fn energy_and_gradient_into(
+        &mut self,
+        x: &[Point3<f64>],
+        grad: &mut [Vector3<f64>],
+    ) -> Result<Energy<TermEnergies>, EvalFailure> {
+        energy(self.model.energy_and_gradient_into(x, grad, &mut self.ws))
+    }
+
+    fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<TermEnergies>, EvalFailure> {
+        energy(self.model.energy(x, &mut self.ws))
+    }
+}

@@ -1,0 +1,210 @@
+//! Curvature of the energy from Hessian-vector products: the stable time step and the
+//! saddle probe.
+//!
+//! The Hessian is never formed. A product `H v` is a central difference of two gradients,
+//! `(g(x + h v) - g(x - h v)) / 2h`, and a Lanczos iteration on those products (with full
+//! re-orthogonalisation, which a few tens of steps make cheap) gives both ends of the
+//! spectrum: the largest eigenvalue sets the explicit time step, the smallest tells a
+//! minimum from a saddle.
+
+use crate::error::IntegrateError;
+use crate::perturb::rms_radius;
+use crate::problem::{EvalFailure, Problem, dot, vectors_as_flat, vectors_as_flat_mut};
+use crate::rng::SplitMix64;
+use nalgebra::{DMatrix, Point3, Vector3};
+
+/// Both ends of the Hessian spectrum as estimated by Lanczos.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curvature {
+    /// Largest eigenvalue lambda_max (N/m).
+    pub lambda_max: f64,
+    /// Smallest eigenvalue lambda_min (N/m); negative at a saddle.
+    pub lambda_min: f64,
+    /// Unit eigenvector (3N components, dimensionless) of `lambda_min`.
+    pub min_direction: Vec<Vector3<f64>>,
+    /// Hessian-vector products used (two gradient evaluations each).
+    pub n_products: usize,
+}
+
+/// Options of the Lanczos estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LanczosOptions {
+    /// Lanczos steps (Hessian-vector products), default 40.
+    pub steps: usize,
+    /// Finite-difference step h relative to the RMS radius of the configuration
+    /// (dimensionless), default `1e-5`.
+    pub relative_step: f64,
+    /// Seed of the random start vector, default 7.
+    pub seed: u64,
+}
+
+impl Default for LanczosOptions {
+    fn default() -> Self {
+        Self {
+            steps: 40,
+            relative_step: 1e-5,
+            seed: 7,
+        }
+    }
+}
+
+/// Writes `H v` into `out` by central differences of the gradient.
+fn hessian_product<P: Problem>(
+    problem: &mut P,
+    x: &[Point3<f64>],
+    v: &[Vector3<f64>],
+    h: f64,
+    xp: &mut [Point3<f64>],
+    gp: &mut [Vector3<f64>],
+    out: &mut [Vector3<f64>],
+) -> Result<(), EvalFailure> {
+    for ((p, &x), &v) in xp.iter_mut().zip(x).zip(v) {
+        *p = x + v * h;
+    }
+    problem.gradient_into(xp, gp)?;
+    for ((p, &x), &v) in xp.iter_mut().zip(x).zip(v) {
+        *p = x - v * h;
+    }
+    problem.gradient_into(xp, out)?;
+    for (o, g) in out.iter_mut().zip(gp.iter()) {
+        *o = (g - *o) / (2.0 * h);
+    }
+    Ok(())
+}
+
+/// Estimates the extreme Hessian eigenvalues at `x` (m) by Lanczos on finite-difference
+/// Hessian-vector products.
+pub fn curvature<P: Problem>(
+    problem: &mut P,
+    x: &[Point3<f64>],
+    options: &LanczosOptions,
+) -> Result<Curvature, EvalFailure> {
+    let n = x.len();
+    let k = options.steps.clamp(2, 3 * n);
+    let h = options.relative_step * rms_radius(x).max(f64::MIN_POSITIVE);
+    let mut rng = SplitMix64::new(options.seed);
+    let mut q: Vec<Vec<Vector3<f64>>> = Vec::with_capacity(k);
+    let mut v: Vec<Vector3<f64>> = (0..n)
+        .map(|_| Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()))
+        .collect();
+    normalise(&mut v);
+    let mut xp = x.to_vec();
+    let mut gp = vec![Vector3::zeros(); n];
+    let mut w = vec![Vector3::zeros(); n];
+    let mut alpha = Vec::with_capacity(k);
+    let mut beta: Vec<f64> = Vec::with_capacity(k);
+    for j in 0..k {
+        hessian_product(problem, x, &v, h, &mut xp, &mut gp, &mut w)?;
+        let a = dot(vectors_as_flat(&w), vectors_as_flat(&v));
+        alpha.push(a);
+        q.push(v.clone());
+        // Full re-orthogonalisation (twice) against every Lanczos vector so far.
+        for _ in 0..2 {
+            for qi in &q {
+                let c = dot(vectors_as_flat(&w), vectors_as_flat(qi));
+                for (wi, qv) in w.iter_mut().zip(qi) {
+                    *wi -= qv * c;
+                }
+            }
+        }
+        let b = dot(vectors_as_flat(&w), vectors_as_flat(&w)).sqrt();
+        if j + 1 == k || b <= 1e-12 * a.abs().max(f64::MIN_POSITIVE) {
+            break;
+        }
+        beta.push(b);
+        for (vi, wi) in v.iter_mut().zip(&w) {
+            *vi = wi / b;
+        }
+    }
+    let m = alpha.len();
+    let mut t = DMatrix::<f64>::zeros(m, m);
+    for i in 0..m {
+        t[(i, i)] = alpha[i];
+        if i + 1 < m {
+            t[(i, i + 1)] = beta[i];
+            t[(i + 1, i)] = beta[i];
+        }
+    }
+    let eig = t.symmetric_eigen();
+    let (mut imin, mut imax) = (0, 0);
+    for i in 0..m {
+        if eig.eigenvalues[i] < eig.eigenvalues[imin] {
+            imin = i;
+        }
+        if eig.eigenvalues[i] > eig.eigenvalues[imax] {
+            imax = i;
+        }
+    }
+    let mut dir = vec![Vector3::zeros(); n];
+    for (j, qj) in q.iter().enumerate().take(m) {
+        let c = eig.eigenvectors[(j, imin)];
+        for (d, qv) in dir.iter_mut().zip(qj) {
+            *d += qv * c;
+        }
+    }
+    normalise(&mut dir);
+    let (lambda_min, lambda_max) = (eig.eigenvalues[imin], eig.eigenvalues[imax]);
+    if !(lambda_min.is_finite() && lambda_max.is_finite()) {
+        return Err(EvalFailure::NonFinite);
+    }
+    Ok(Curvature {
+        lambda_max,
+        lambda_min,
+        min_direction: dir,
+        n_products: m,
+    })
+}
+
+fn normalise(v: &mut [Vector3<f64>]) {
+    let s = dot(vectors_as_flat(v), vectors_as_flat(v)).sqrt();
+    if s > 0.0 {
+        for x in vectors_as_flat_mut(v) {
+            *x /= s;
+        }
+    }
+}
+
+/// The largest stable step of undamped velocity Verlet (or symplectic Euler) for the
+/// stiffest mode, `2 / sqrt(lambda_max / m)` (s), with `lambda_max` in N/m and `m` in kg.
+pub fn verlet_limit(lambda_max: f64, mass: f64) -> f64 {
+    2.0 / (lambda_max / mass).sqrt()
+}
+
+/// `dt = safety * 2 / sqrt(lambda_max / m)` (s) from a Lanczos estimate at `x`; also returns
+/// `lambda_max` (N/m).
+///
+/// `mass` is m per node (kg); `safety` is dimensionless in (0, 1]. The stiffest mode of the
+/// membrane stiffens as the sphere becomes a disc (lambda_max 3.3e-4 N/m on the sphere,
+/// 5.4e-4 N/m at equilibrium for the paper's model), so a safety near 0.5 stays stable all
+/// the way.
+pub fn auto_dt<P: Problem>(
+    problem: &mut P,
+    x: &[Point3<f64>],
+    mass: f64,
+    safety: f64,
+) -> Result<(f64, f64), IntegrateError> {
+    if !(mass > 0.0 && mass.is_finite()) {
+        return Err(IntegrateError::InvalidParameter {
+            name: "mass",
+            value: mass,
+            reason: "must be positive and finite (kg)",
+        });
+    }
+    if !(safety > 0.0 && safety <= 1.0) {
+        return Err(IntegrateError::InvalidParameter {
+            name: "safety",
+            value: safety,
+            reason: "must be in (0, 1]",
+        });
+    }
+    let c =
+        curvature(problem, x, &LanczosOptions::default()).map_err(IntegrateError::InitialState)?;
+    if c.lambda_max <= 0.0 {
+        return Err(IntegrateError::InvalidParameter {
+            name: "lambda_max",
+            value: c.lambda_max,
+            reason: "the energy has no positive curvature here, so dt = auto has no scale",
+        });
+    }
+    Ok((safety * verlet_limit(c.lambda_max, mass), c.lambda_max))
+}

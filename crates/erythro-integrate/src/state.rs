@@ -1,0 +1,59 @@
+//! The iteration state a solver advances: positions, velocities, gradient, counters.
+
+use crate::problem::{Energy, force_stats};
+use nalgebra::{Point3, Vector3};
+
+/// The state of a run, separate from the solver (which holds only its own memory).
+///
+/// Invariant after [`crate::Solver::init`] and every [`crate::Solver::next_iter`]: `grad` is
+/// the gradient at `x`, and `energy` is `Some` only when it was evaluated at this `x`.
+#[derive(Debug, Clone)]
+pub struct State<T> {
+    /// Node positions x (m).
+    pub x: Vec<Point3<f64>>,
+    /// Node velocities v (m/s); zero for the minimisers.
+    pub v: Vec<Vector3<f64>>,
+    /// Gradient dE/dx at `x` (J/m = N); the force is its negative.
+    pub grad: Vec<Vector3<f64>>,
+    /// The energy at `x` when known.
+    pub energy: Option<Energy<T>>,
+    /// Iterations completed.
+    pub iter: u64,
+    /// Model time t (s) for the dynamics; pseudo-time for FIRE; 0 for L-BFGS.
+    pub time: f64,
+    /// Current time step dt (s) for the time steppers, or last line-search step for L-BFGS
+    /// (dimension m/N).
+    pub dt: f64,
+    /// Mass m per node (kg) when the method has one, for the kinetic energy.
+    pub mass: Option<f64>,
+}
+
+impl<T: Copy> State<T> {
+    /// A state at rest at `x`, with a zero gradient until the driver evaluates it.
+    pub fn new(x: Vec<Point3<f64>>) -> Self {
+        let n = x.len();
+        Self {
+            x,
+            v: vec![Vector3::zeros(); n],
+            grad: vec![Vector3::zeros(); n],
+            energy: None,
+            iter: 0,
+            time: 0.0,
+            dt: 0.0,
+            mass: None,
+        }
+    }
+
+    /// Largest and mean node force |F_i| (N).
+    pub fn force_stats(&self) -> (f64, f64) {
+        force_stats(&self.grad)
+    }
+
+    /// Kinetic energy 1/2 m sum |v_i|^2 (J); 0 without a mass.
+    pub fn kinetic_energy(&self) -> f64 {
+        match self.mass {
+            Some(m) => 0.5 * m * self.v.iter().map(|v| v.norm_squared()).sum::<f64>(),
+            None => 0.0,
+        }
+    }
+}
