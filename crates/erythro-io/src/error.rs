@@ -2,6 +2,7 @@
 
 use crate::Format;
 use erythro_mesh::MeshError;
+use erythro_mesh::comsol::ComsolError;
 use std::path::PathBuf;
 
 /// Why reading or writing a file failed. Every variant names the file; parse errors also
@@ -44,6 +45,15 @@ pub enum IoError {
         line: usize,
         /// What is wrong.
         message: String,
+    },
+    /// A COMSOL file is malformed or holds no usable surface.
+    #[error("{path}: {source}")]
+    Comsol {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with line and token.
+        #[source]
+        source: ComsolError,
     },
     /// The file parsed, but its triangles are not a valid mesh.
     #[error("{path}: not a valid mesh: {source}")]

@@ -25,6 +25,7 @@
 //! ```
 
 mod atomic;
+pub mod comsol;
 mod error;
 pub mod obj;
 pub mod off;
@@ -326,9 +327,7 @@ pub fn write_mesh_with(path: &Path, mesh: &TriMesh, options: &WriteOptions) -> R
         Format::Vtk => vtk::write(w, &surface, &options.point_data),
         Format::Vtu => vtu::write(w, &surface, &options.point_data),
         Format::Tecplot => tecplot::write(w, &surface, &options.point_data),
-        Format::Comsol => Err(std::io::Error::other(
-            "COMSOL writing lands in the next commit",
-        )),
+        Format::Comsol => comsol::write(w, &surface),
     })
 }
 
@@ -345,6 +344,9 @@ pub fn read_mesh_with(path: &Path, options: &ReadOptions) -> Result<TriMesh, IoE
         path: path.to_owned(),
         source,
     })?;
+    if format == Format::Comsol {
+        return comsol::read(path, &bytes, options);
+    }
     let (mut positions, faces) = match format {
         Format::Ply => ply::read(path, &bytes)?,
         Format::Stl => stl::read(path, &bytes, options.weld_tolerance)?,

@@ -94,6 +94,12 @@ fn stl_round_trips_within_f32() {
 }
 
 #[test]
+fn comsol_round_trip_is_bit_exact() {
+    let (mesh, back) = roundtrip("mphtxt", &WriteOptions::default());
+    assert_eq!(back, mesh);
+}
+
+#[test]
 fn unit_scaling_round_trips_to_rounding() {
     let mesh = common::sphere(common::R, 2);
     let dir = tempfile::tempdir().unwrap();
@@ -121,7 +127,7 @@ fn unit_scaling_round_trips_to_rounding() {
 fn every_format_writes_and_readable_ones_read() {
     let mesh = common::sphere(common::R, 1);
     let dir = tempfile::tempdir().unwrap();
-    for format in Format::ALL.into_iter().filter(|&f| f != Format::Comsol) {
+    for format in Format::ALL {
         let path = dir.path().join(format!("m.{}", format.extension()));
         write_mesh(&path, &mesh).unwrap_or_else(|e| panic!("{format:?}: {e}"));
         assert!(path.exists());
