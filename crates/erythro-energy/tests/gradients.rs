@@ -200,8 +200,10 @@ fn reference_mesh_has_no_stretching_or_area_energy() {
             "{name} = {e:e} J on the reference mesh"
         );
         let g = gradient(term, x, &mut ws);
+        // A - A0 is round-off of a sum of n_faces areas (~n eps relative), so E_A's force is
+        // about K_A n eps times an edge length: still 1e-10 of the bending force.
         assert!(
-            max_norm(&g) <= 1e-12 * scale,
+            max_norm(&g) <= 1e-10 * scale,
             "{name}: force {:e} N",
             max_norm(&g)
         );
