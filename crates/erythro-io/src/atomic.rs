@@ -10,9 +10,9 @@ pub(crate) fn write<F>(path: &Path, body: F) -> Result<(), IoError>
 where
     F: FnOnce(&mut dyn Write) -> std::io::Result<()>,
 {
-    let io_err = |source| IoError::Io {
+    let io_err = |error| IoError::Io {
         path: path.to_owned(),
-        source,
+        error,
     };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,

@@ -14,9 +14,9 @@ pub(crate) fn write(w: &mut dyn Write, s: &Surface) -> std::io::Result<()> {
 
 pub(crate) fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<TriMesh, IoError> {
     let text = utf8(path, bytes)?;
-    let wrap = |source: ComsolError| IoError::Comsol {
+    let wrap = |error: ComsolError| IoError::Comsol {
         path: path.to_owned(),
-        source,
+        error,
     };
     let file = comsol::parse(text).map_err(wrap)?;
     if file.meshes.is_empty() {
@@ -24,9 +24,26 @@ pub(crate) fn read(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<T
             line: text.lines().count(),
         }));
     }
+    let mut entities = options.entities.clone();
+    if options.exterior {
+        let mesh = &file.meshes[0];
+        let exterior = mesh.exterior_tri_entities().ok_or_else(|| {
+            wrap(ComsolError::Unsupported {
+                line: mesh.line,
+                what: "finding the exterior boundaries of a mesh without tet elements (or with other volume elements)".into(),
+            })
+        })?;
+        entities = Some(match entities {
+            Some(wanted) => wanted
+                .into_iter()
+                .filter(|e| exterior.contains(e))
+                .collect(),
+            None => exterior,
+        });
+    }
     let surface = SurfaceOptions {
         unit: options.unit,
-        entities: options.entities.clone(),
+        entities,
         mesh: options.mesh.clone(),
     };
     file.surface(&surface).map_err(wrap)

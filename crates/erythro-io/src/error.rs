@@ -28,16 +28,15 @@ pub enum IoError {
         format: Format,
     },
     /// The operating system failed to open, read, write or rename a file.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        /// The underlying error (part of the message, so not also given as `source()`).
+        error: std::io::Error,
     },
     /// The file's content is malformed.
-    #[error("{path}:{line}: {message}")]
+    #[error("{path}{}: {message}", line_suffix(*line))]
     Parse {
         /// The file.
         path: PathBuf,
@@ -47,22 +46,20 @@ pub enum IoError {
         message: String,
     },
     /// A COMSOL file is malformed or holds no usable surface.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Comsol {
         /// The file.
         path: PathBuf,
-        /// What is wrong, with line and token.
-        #[source]
-        source: ComsolError,
+        /// What is wrong, with line and token (part of the message).
+        error: ComsolError,
     },
     /// The file parsed, but its triangles are not a valid mesh.
-    #[error("{path}: not a valid mesh: {source}")]
+    #[error("{path}: not a valid mesh: {error}")]
     Mesh {
         /// The file.
         path: PathBuf,
-        /// What the validation found.
-        #[source]
-        source: MeshError,
+        /// What the validation found (part of the message).
+        error: MeshError,
     },
     /// A point-data field has the wrong number of entries.
     #[error("{path}: point data {name:?} has {len} entries but the mesh has {n_vertices} vertices")]
@@ -86,4 +83,13 @@ pub enum IoError {
         /// The name.
         name: String,
     },
+}
+
+/// `:N` for a known line, nothing for 0 (no line, e.g. binary data).
+fn line_suffix(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}")
+    }
 }

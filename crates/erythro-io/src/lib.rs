@@ -29,6 +29,7 @@ pub mod comsol;
 mod error;
 pub mod obj;
 pub mod off;
+pub mod plot;
 pub mod ply;
 pub mod stl;
 pub mod tecplot;
@@ -240,6 +241,12 @@ pub struct ReadOptions {
     /// COMSOL only: import only the `tri` elements of these geometric entity (boundary)
     /// indices, as written in the file. Default `None`: every `tri` element.
     pub entities: Option<Vec<i64>>,
+    /// COMSOL only: import only the `tri` elements of the geometric entities on the outside
+    /// of the volume mesh (see
+    /// [`erythro_mesh::comsol::MeshObject::exterior_tri_entities`]), dropping interior
+    /// boundaries between domains. Combined with [`ReadOptions::entities`], both must hold.
+    /// Default `false`.
+    pub exterior: bool,
     /// How the mesh is validated. Default: [`MeshOptions::default`] with
     /// `repair_orientation = true`, so triangles are re-oriented consistently and outward
     /// and the surface must be closed; set `allow_open` to accept an open surface.
@@ -255,6 +262,7 @@ impl Default for ReadOptions {
         Self {
             unit: LengthUnit::Metre,
             entities: None,
+            exterior: false,
             mesh: MeshOptions::default().with_repair_orientation(true),
             weld_tolerance: 1e-9,
         }
@@ -277,6 +285,12 @@ impl ReadOptions {
     /// Accepts open surfaces (see [`MeshOptions::allow_open`]).
     pub fn with_allow_open(mut self, allow: bool) -> Self {
         self.mesh.allow_open = allow;
+        self
+    }
+
+    /// Imports only the outer COMSOL boundaries (see [`ReadOptions::exterior`]).
+    pub fn with_exterior(mut self, exterior: bool) -> Self {
+        self.exterior = exterior;
         self
     }
 
@@ -340,9 +354,9 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh, IoError> {
 /// Reads a mesh from `path` in the format named by the extension.
 pub fn read_mesh_with(path: &Path, options: &ReadOptions) -> Result<TriMesh, IoError> {
     let format = Format::from_path(path)?;
-    let bytes = std::fs::read(path).map_err(|source| IoError::Io {
+    let bytes = std::fs::read(path).map_err(|error| IoError::Io {
         path: path.to_owned(),
-        source,
+        error,
     })?;
     if format == Format::Comsol {
         return comsol::read(path, &bytes, options);
@@ -364,9 +378,9 @@ pub fn read_mesh_with(path: &Path, options: &ReadOptions) -> Result<TriMesh, IoE
             *p = p.map(|c| options.unit.to_metres(c));
         }
     }
-    TriMesh::with_options(positions, faces, &options.mesh).map_err(|source| IoError::Mesh {
+    TriMesh::with_options(positions, faces, &options.mesh).map_err(|error| IoError::Mesh {
         path: path.to_owned(),
-        source,
+        error,
     })
 }
 

@@ -124,12 +124,12 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<RawMesh, IoError> {
     let parser = Parser::<DefaultElement>::new();
     let ply = parser.read_ply(&mut &bytes[..]).map_err(|e| {
         let message = e.to_string();
-        // ply-rs reports ASCII problems as "Line N: ..." (0-based, counted after the header).
+        // ply-rs reports ASCII problems as "Line N: ..." with N the file's 1-based line.
         let line = message
             .strip_prefix("Line ")
             .and_then(|r| r.split(':').next())
             .and_then(|n| n.trim().parse::<usize>().ok())
-            .map_or(0, |n| n + 1);
+            .unwrap_or(0);
         error(
             path,
             line,

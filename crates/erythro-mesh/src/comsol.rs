@@ -224,13 +224,12 @@ pub enum ComsolError {
         sdim: usize,
     },
     /// The triangles were read, but they are not a valid membrane mesh.
-    #[error("the tri elements of the Mesh at line {line} are not a valid mesh: {source}")]
+    #[error("the tri elements of the Mesh at line {line} are not a valid mesh: {error}")]
     Mesh {
         /// Line of the Mesh object's class string.
         line: usize,
-        /// What the validation found.
-        #[source]
-        source: MeshError,
+        /// What the validation found (part of the message).
+        error: MeshError,
     },
 }
 
@@ -827,9 +826,9 @@ impl MeshObject {
                 *v = new_index[*v as usize];
             }
         }
-        TriMesh::with_options(positions, faces, &options.mesh).map_err(|source| ComsolError::Mesh {
+        TriMesh::with_options(positions, faces, &options.mesh).map_err(|error| ComsolError::Mesh {
             line: self.line,
-            source,
+            error,
         })
     }
 }

@@ -70,7 +70,7 @@ fn intro_example_every_element_type() {
         matches!(
             err,
             ComsolError::Mesh {
-                source: MeshError::NonManifoldEdge { n_faces: 3, .. },
+                error: MeshError::NonManifoldEdge { n_faces: 3, .. },
                 ..
             }
         ),
@@ -100,7 +100,7 @@ fn complete_geom_info_example() {
         matches!(
             err,
             ComsolError::Mesh {
-                source: MeshError::Disconnected {
+                error: MeshError::Disconnected {
                     n_components: 2,
                     ..
                 },
@@ -157,7 +157,7 @@ fn busbar_with_selections() {
     assert!(matches!(
         file.surface(&SurfaceOptions::default()),
         Err(ComsolError::Mesh {
-            source: MeshError::NonManifoldEdge { .. },
+            error: MeshError::NonManifoldEdge { .. },
             ..
         })
     ));
@@ -186,7 +186,7 @@ fn triangles_3d_is_open() {
         matches!(
             err,
             ComsolError::Mesh {
-                source: MeshError::OpenSurface {
+                error: MeshError::OpenSurface {
                     n_boundary_edges: 244,
                     ..
                 },
@@ -224,7 +224,7 @@ fn mesh_1_volume_mesh_outer_surface() {
         matches!(
             err,
             ComsolError::Mesh {
-                source: MeshError::NonManifoldEdge { n_faces: 4, .. },
+                error: MeshError::NonManifoldEdge { n_faces: 4, .. },
                 ..
             }
         ),
@@ -339,7 +339,7 @@ fn version_4_lowest_index_and_orientation_repair() {
     assert!(matches!(
         read_surface(&text, &strict),
         Err(ComsolError::Mesh {
-            source: MeshError::InconsistentOrientation { .. },
+            error: MeshError::InconsistentOrientation { .. },
             ..
         })
     ));
@@ -434,7 +434,7 @@ fn selections_are_skipped_and_entities_selected() {
     assert!(matches!(
         file.surface(&SurfaceOptions::default()),
         Err(ComsolError::Mesh {
-            source: MeshError::Disconnected { .. },
+            error: MeshError::Disconnected { .. },
             ..
         })
     ));
