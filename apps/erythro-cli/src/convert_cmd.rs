@@ -1,12 +1,76 @@
-//! `erythro convert`: not implemented yet; lands with its issue.
+//! `erythro convert`: reads a mesh in one format and writes it in another, both chosen by
+//! the file extension.
 
+use anyhow::Context;
+use erythro_io::{Encoding, Format, LengthUnit, ReadOptions, WriteOptions};
 use std::io::Write;
+use std::path::PathBuf;
 
 /// Arguments of `erythro convert`.
 #[derive(Debug, clap::Args)]
-pub struct ConvertArgs {}
+pub struct ConvertArgs {
+    /// The mesh to read: .ply, .stl, .obj, .off or .mphtxt (COMSOL; its `tri` elements).
+    pub input: PathBuf,
+    /// The file to write: .ply, .stl, .obj, .off, .vtk, .vtu, .dat (Tecplot) or .mphtxt.
+    /// Written atomically: on any error no file is left here.
+    pub output: PathBuf,
+    /// Length unit of the input's coordinates, converted to metres: m, mm or um (COMSOL
+    /// writes model units, often um). Default m.
+    #[arg(long, default_value = "m", value_name = "UNIT")]
+    pub unit: LengthUnit,
+    /// Length unit of the written coordinates: m, mm or um. Default m (SI).
+    #[arg(long, default_value = "m", value_name = "UNIT")]
+    pub out_unit: LengthUnit,
+    /// COMSOL: import only the `tri` elements of these geometric entity (boundary) indices,
+    /// comma-separated, as numbered in the file.
+    #[arg(long, value_delimiter = ',', value_name = "I,J,...")]
+    pub entities: Option<Vec<i64>>,
+    /// COMSOL: import only the boundaries on the outside of the volume mesh (interior
+    /// boundaries between domains make the full `tri` set non-manifold).
+    #[arg(long)]
+    pub exterior: bool,
+    /// Accept an open surface (by default the surface must be closed, like a membrane).
+    #[arg(long)]
+    pub allow_open: bool,
+    /// Write PLY and STL as text instead of binary.
+    #[arg(long)]
+    pub ascii: bool,
+}
 
 /// Runs `erythro convert`.
-pub fn run(_args: ConvertArgs, _stdout: &mut dyn Write) -> anyhow::Result<()> {
-    anyhow::bail!("erythro convert is not implemented yet")
+pub fn run(args: ConvertArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    // Check the output format before reading, so a typo costs nothing.
+    let out_format = Format::from_path(&args.output)?;
+    let mut read = ReadOptions::default()
+        .with_unit(args.unit)
+        .with_allow_open(args.allow_open)
+        .with_exterior(args.exterior);
+    read.entities = args.entities.clone();
+    let mesh = erythro_io::read_mesh_with(&args.input, &read)?;
+    let write = WriteOptions::default()
+        .with_unit(args.out_unit)
+        .with_encoding(if args.ascii {
+            Encoding::Ascii
+        } else {
+            Encoding::Binary
+        });
+    erythro_io::write_mesh_with(&args.output, &mesh, &write)?;
+    writeln!(
+        stdout,
+        "read {}: {} vertices, {} triangles, {} surface",
+        args.input.display(),
+        mesh.n_vertices(),
+        mesh.n_faces(),
+        if mesh.is_closed() { "closed" } else { "open" },
+    )
+    .context("writing the report")?;
+    writeln!(
+        stdout,
+        "wrote {} ({:?}, coordinates in {})",
+        args.output.display(),
+        out_format,
+        args.out_unit
+    )
+    .context("writing the report")?;
+    Ok(())
 }
