@@ -1,0 +1,185 @@
+//! Criterion benchmarks of the membrane energy: energy plus forces at 642 to 40,962 nodes,
+//! serial and parallel, and each term alone. Bench ids carry the mesh size (nodes).
+//!
+//! Run with `cargo bench --bench energy`. The 774-node case is the oracle's Fibonacci sphere
+//! (`../shared/reference/oracle/fib774`) and is skipped when that folder is absent.
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use erythro::energy::{Model, Moduli, Parallelism};
+use erythro::mesh::TriMesh;
+use erythro::mesh::nalgebra::{Point3, Vector3};
+use std::collections::HashMap;
+use std::hint::black_box;
+use std::path::PathBuf;
+
+const R: f64 = 3.27e-6;
+
+/// An icosahedron subdivided `n` times on a sphere of radius R: 10 * 4^n + 2 nodes.
+fn icosphere(n: usize) -> TriMesh {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut p: Vec<Vector3<f64>> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|v| Vector3::new(v[0], v[1], v[2]).normalize())
+    .collect();
+    let mut f: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..n {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut nf = Vec::with_capacity(f.len() * 4);
+        for &[a, b, c] in &f {
+            let mut m = |i: u32, j: u32| {
+                *mid.entry((i.min(j), i.max(j))).or_insert_with(|| {
+                    p.push(((p[i as usize] + p[j as usize]) * 0.5).normalize());
+                    (p.len() - 1) as u32
+                })
+            };
+            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
+            nf.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        f = nf;
+    }
+    TriMesh::new(p.into_iter().map(|v| Point3::from(v * R)).collect(), f).unwrap()
+}
+
+/// The oracle's 774-node sphere, if `../shared` is present.
+fn fib774() -> Option<TriMesh> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/oracle/fib774");
+    let rows = |name: &str| -> Option<Vec<Vec<f64>>> {
+        let text = std::fs::read_to_string(dir.join(name)).ok()?;
+        Some(
+            text.lines()
+                .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+                .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
+                .collect(),
+        )
+    };
+    let nodes = rows("nodes.txt")?;
+    let faces = rows("faces.txt")?;
+    TriMesh::new(
+        nodes
+            .iter()
+            .map(|r| Point3::new(r[0], r[1], r[2]))
+            .collect(),
+        faces
+            .iter()
+            .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
+            .collect(),
+    )
+    .ok()
+}
+
+/// A reproducible perturbation of 2 % of R, so no term is at its minimum.
+fn perturbed(mesh: &TriMesh) -> Vec<Point3<f64>> {
+    let mut s = 0x2545_f491_4f6c_dd1du64;
+    let mut u = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    mesh.positions()
+        .iter()
+        .map(|p| p + Vector3::new(u(), u(), u()) * 0.02 * R)
+        .collect()
+}
+
+fn meshes() -> Vec<TriMesh> {
+    let mut v = vec![icosphere(3)];
+    if let Some(m) = fib774() {
+        v.push(m);
+    } else {
+        eprintln!("skipping the 774-node case: ../shared/reference/oracle is absent");
+    }
+    v.extend([icosphere(4), icosphere(5), icosphere(6)]);
+    v
+}
+
+fn bench_total(c: &mut Criterion) {
+    let mut g = c.benchmark_group("energy_and_forces");
+    for mesh in meshes() {
+        let n = mesh.n_vertices();
+        let x = perturbed(&mesh);
+        for (label, par) in [
+            ("serial", Parallelism::Serial),
+            ("parallel", Parallelism::Parallel),
+        ] {
+            let model = Model::new(&mesh, Moduli::paper())
+                .unwrap()
+                .with_parallelism(par);
+            let mut ws = model.workspace();
+            let mut grad = vec![Vector3::zeros(); n];
+            g.bench_with_input(BenchmarkId::new(label, n), &x, |b, x| {
+                b.iter(|| model.energy_and_gradient_into(black_box(x), &mut grad, &mut ws))
+            });
+        }
+        let model = Model::new(&mesh, Moduli::paper())
+            .unwrap()
+            .with_parallelism(Parallelism::Serial);
+        let mut ws = model.workspace();
+        g.bench_with_input(BenchmarkId::new("energy_only_serial", n), &x, |b, x| {
+            b.iter(|| model.energy(black_box(x), &mut ws))
+        });
+    }
+    g.finish();
+}
+
+fn bench_terms(c: &mut Criterion) {
+    let mut g = c.benchmark_group("term_alone");
+    for mesh in meshes() {
+        let n = mesh.n_vertices();
+        if n > 3000 {
+            continue;
+        }
+        let x = perturbed(&mesh);
+        let model = Model::new(&mesh, Moduli::paper())
+            .unwrap()
+            .with_parallelism(Parallelism::Serial);
+        let mut ws = model.workspace();
+        let mut grad = vec![Vector3::zeros(); n];
+        for term in model.terms() {
+            g.bench_with_input(BenchmarkId::new(term.name(), n), &x, |b, x| {
+                b.iter(|| {
+                    grad.fill(Vector3::zeros());
+                    term.energy_and_accumulate_gradient(black_box(x), &mut grad, &mut ws)
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_total, bench_terms);
+criterion_main!(benches);
