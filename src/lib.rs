@@ -9,3 +9,11 @@ pub use erythro_energy as energy;
 pub use erythro_integrate as integrate;
 pub use erythro_io as io;
 pub use erythro_mesh as mesh;
+
+pub mod scene;
+
+pub use scene::{Scene, SceneError};
+
+pub mod form;
+
+pub use form::{FormError, Summary, form};

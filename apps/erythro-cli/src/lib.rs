@@ -9,8 +9,10 @@ use std::io::Write;
 
 pub mod convert_cmd;
 pub mod energy_cmd;
+pub mod form_cmd;
 pub mod measure_cmd;
 pub mod mesh_cmd;
+pub mod scene_cmd;
 
 /// Exit code for bad input or a failed run (clap's usage errors also use 2).
 pub const EXIT_FAILURE: u8 = 2;
@@ -40,6 +42,10 @@ pub enum Command {
     Convert(convert_cmd::ConvertArgs),
     /// Evaluate the membrane energies and forces of a mesh.
     Energy(energy_cmd::EnergyArgs),
+    /// Relax a scene's sphere into the cell and write the results (the main job).
+    Form(form_cmd::FormArgs),
+    /// List the built-in scenes or print one.
+    Scene(scene_cmd::SceneArgs),
 }
 
 /// Parses `args` (the first item is the program name) and runs the command, writing its
@@ -60,6 +66,8 @@ pub fn run(cli: Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Command::Measure(a) => measure_cmd::run(a, stdout),
         Command::Convert(a) => convert_cmd::run(a, stdout),
         Command::Energy(a) => energy_cmd::run(a, stdout),
+        Command::Form(a) => form_cmd::run(a, stdout),
+        Command::Scene(a) => scene_cmd::run(a, stdout),
     }
 }
 

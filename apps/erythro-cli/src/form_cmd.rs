@@ -1,0 +1,152 @@
+//! `erythro form`: relax a scene's sphere into the cell and write the paper's outputs.
+
+use anyhow::Context;
+use erythro::Scene;
+use erythro::energy::TermEnergies;
+use erythro::integrate::{Observer, Sample};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Arguments of `erythro form`.
+#[derive(Debug, clap::Args)]
+pub struct FormArgs {
+    /// A built-in scene (`erythro scene list`) or a scene TOML file.
+    #[arg(long, default_value = "paper")]
+    pub scene: String,
+    /// Override a scene key, e.g. `--set model.K_B=2e-11` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Shortcut for `--set method.name=NAME` (lbfgs, fire, fire2, verlet, euler).
+    #[arg(long)]
+    pub method: Option<String>,
+    /// Shortcut for the initial (and reference) mesh: a mesh file.
+    #[arg(long)]
+    pub mesh: Option<PathBuf>,
+    /// Unit of the `--mesh` file's coordinates: m, mm or um.
+    #[arg(long, requires = "mesh")]
+    pub unit: Option<String>,
+    /// Output folder.
+    #[arg(long, default_value = "erythro-out")]
+    pub out: PathBuf,
+    /// No progress bar and no summary for a person (summary.json is still written).
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Print summary.json to stdout instead of the summary for a person.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The scene `args` describe: the named scene with every override applied.
+pub fn scene_of(args: &FormArgs) -> anyhow::Result<Scene> {
+    let mut set = args.set.clone();
+    if let Some(m) = &args.method {
+        set.push(format!("method.name={m}"));
+    }
+    if let Some(mesh) = &args.mesh {
+        set.push("mesh.kind=file".into());
+        set.push(format!("mesh.path={:?}", mesh.display().to_string()));
+        set.push(format!("mesh.unit={}", args.unit.as_deref().unwrap_or("m")));
+    }
+    Ok(Scene::load(&args.scene, &set)?)
+}
+
+/// A progress bar that shows itself once a run has lasted a second.
+struct Progress {
+    bar: ProgressBar,
+    start: Instant,
+    shown: bool,
+    max_time: Option<f64>,
+}
+
+impl Progress {
+    fn new(scene: &Scene) -> Self {
+        let max_time = scene.stop.max_time;
+        let bar = match max_time {
+            Some(t) => {
+                let bar = ProgressBar::with_draw_target(
+                    Some((t * 1000.0) as u64),
+                    ProgressDrawTarget::hidden(),
+                );
+                bar.set_style(
+                    ProgressStyle::with_template(
+                        "{spinner} [{elapsed_precise}] {bar:40} model time {msg} (eta {eta})",
+                    )
+                    .expect("a valid template"),
+                );
+                bar
+            }
+            None => {
+                let bar = ProgressBar::with_draw_target(
+                    Some(scene.stop.max_steps),
+                    ProgressDrawTarget::hidden(),
+                );
+                bar.set_style(
+                    ProgressStyle::with_template(
+                        "{spinner} [{elapsed_precise}] iteration {pos} {msg}",
+                    )
+                    .expect("a valid template"),
+                );
+                bar
+            }
+        };
+        Self {
+            bar,
+            start: Instant::now(),
+            shown: false,
+            max_time,
+        }
+    }
+}
+
+impl Observer<TermEnergies> for Progress {
+    fn observe(&mut self, s: &Sample<TermEnergies>) {
+        if !self.shown && self.start.elapsed() > Duration::from_secs(1) {
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+            self.shown = true;
+        }
+        if self.max_time.is_some() {
+            self.bar.set_position((s.time * 1000.0) as u64);
+            self.bar
+                .set_message(format!("{:.1} s, max |F| {:.2e} N", s.time, s.max_force));
+        } else {
+            self.bar.set_position(s.iter);
+            self.bar.set_message(format!(
+                "E {:.6e} J, max |F| {:.2e} N",
+                s.energy.total, s.max_force
+            ));
+        }
+    }
+}
+
+/// Runs `erythro form`.
+pub fn run(args: FormArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    let scene = scene_of(&args)?;
+    let mut progress = (!args.quiet).then(|| Progress::new(&scene));
+    let stride = if scene.stop.max_time.is_some() {
+        1000
+    } else {
+        1
+    };
+    let observer = progress
+        .as_mut()
+        .map(|p| (p as &mut dyn Observer<TermEnergies>, stride));
+    let result = erythro::form(&scene, &args.out, observer);
+    if let Some(p) = &progress {
+        p.bar.finish_and_clear();
+    }
+    let (summary, written) = result.with_context(|| format!("scene {}", scene.name))?;
+    if args.json {
+        writeln!(stdout, "{}", serde_json::to_string_pretty(&summary)?)?;
+    } else if !args.quiet {
+        writeln!(stdout, "{}", summary.human())?;
+        writeln!(
+            stdout,
+            "wrote {} files into {}",
+            written.files.len(),
+            args.out.display()
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,636 @@
+//! The `form` pipeline: a scene's sphere relaxed into the cell, with the paper's outputs.
+//!
+//! [`prepare`] builds the mesh and the model a [`Scene`] asks for, [`relax`] runs its method
+//! to a stop criterion, and [`write_outputs`] writes what `[output]` asks for: the final
+//! mesh, `history.csv`, `cross_section.csv`, `summary.json` and the plots. [`form`] does
+//! all three.
+
+use crate::scene::{MeshKind, Scene, SceneError};
+use erythro_energy::{EnergyError, Model, Moduli, TermEnergies};
+use erythro_integrate::{
+    Executor, ForceTolerance, History, IntegrateError, Method, MethodSettings, Observer, Outcome,
+    Perturbation, SaddleCheck, Sample, StopCriteria, TimeStep,
+};
+use erythro_io::plot::{Plot, PlotError, Series, write_png};
+use erythro_io::{IoError, LengthUnit, PointData, ReadOptions, WriteOptions};
+use erythro_mesh::generate::{EvansFung, geodesic, uniform_sphere};
+use erythro_mesh::measure::{Shape, measure};
+use erythro_mesh::nalgebra::{Point3, Vector3};
+use erythro_mesh::{MeshError, TriMesh};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Why a run of `form` failed.
+#[derive(Debug, thiserror::Error)]
+pub enum FormError {
+    /// The scene is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The mesh could not be generated or is invalid.
+    #[error("mesh: {0}")]
+    Mesh(#[from] MeshError),
+    /// A file could not be read or written.
+    #[error(transparent)]
+    Io(#[from] IoError),
+    /// The model could not be built.
+    #[error("model: {0}")]
+    Energy(#[from] EnergyError),
+    /// The method failed (an instability, with the step, time and a suggested dt).
+    #[error("{method}: {source}")]
+    Integrate {
+        /// The method's name.
+        method: String,
+        /// The cause.
+        source: IntegrateError,
+    },
+    /// A plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// The output folder or a text output could not be written.
+    #[error("{path}: {source}")]
+    Write {
+        /// The file or folder.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+/// A scene made ready to run: its mesh (the initial and reference state) and its model.
+pub struct Prepared {
+    /// The scene.
+    pub scene: Scene,
+    /// The initial mesh, also the model's reference.
+    pub mesh: TriMesh,
+    /// The model with the scene's enabled terms.
+    pub model: Model,
+    /// The method.
+    pub method: Method,
+}
+
+/// The moduli of a scene.
+pub fn moduli(scene: &Scene) -> Moduli {
+    let m = &scene.model;
+    Moduli {
+        k_s: m.k_s,
+        k_b: m.k_b,
+        k_area: m.k_area,
+        k_local: m.k_local,
+        k_v: m.k_v,
+        v0: m.v0,
+    }
+}
+
+/// The initial mesh of a scene.
+pub fn initial_mesh(scene: &Scene) -> Result<TriMesh, FormError> {
+    let s = &scene.mesh;
+    let radius = s.radius.unwrap_or(3.27e-6);
+    Ok(match s.kind {
+        MeshKind::Uniform => uniform_sphere(s.nodes.unwrap_or(774), radius)?,
+        MeshKind::Geodesic => {
+            let [m, n] = s.geodesic.unwrap_or([9, 0]);
+            geodesic(m, n, radius)?
+        }
+        MeshKind::File => {
+            let unit = match s.unit.as_deref().unwrap_or("m") {
+                "um" => LengthUnit::Micrometre,
+                "mm" => LengthUnit::Millimetre,
+                _ => LengthUnit::Metre,
+            };
+            let path = s.path.as_deref().unwrap_or(Path::new(""));
+            erythro_io::read_mesh_with(path, &ReadOptions::default().with_unit(unit))?
+        }
+    })
+}
+
+/// Builds the mesh, the model and the method of `scene`.
+pub fn prepare(scene: &Scene) -> Result<Prepared, FormError> {
+    let mesh = initial_mesh(scene)?;
+    let model = Model::new(&mesh, moduli(scene))?;
+    let method: Method = scene
+        .method
+        .name
+        .parse()
+        .map_err(|source| FormError::Integrate {
+            method: scene.method.name.clone(),
+            source,
+        })?;
+    Ok(Prepared {
+        scene: scene.clone(),
+        mesh,
+        model,
+        method,
+    })
+}
+
+/// The method settings of a scene.
+pub fn method_settings(scene: &Scene) -> MethodSettings {
+    let m = &scene.method;
+    let mut settings = MethodSettings::paper();
+    if let Some(mass) = m.mass {
+        settings.mass = mass;
+    }
+    if let Some(damping) = m.damping {
+        settings.damping = damping;
+    }
+    if let Some(dt) = m.dt {
+        settings.dt = TimeStep::Fixed(dt);
+        settings.fire_dt = TimeStep::Fixed(dt);
+    }
+    if let Some(memory) = m.memory {
+        settings.lbfgs.memory = memory;
+    }
+    settings
+}
+
+/// The stop criteria of a scene.
+pub fn stop_criteria(scene: &Scene) -> StopCriteria {
+    let s = &scene.stop;
+    let mut c = StopCriteria::default()
+        .without_max_force()
+        .with_max_steps(s.max_steps);
+    if let Some(f) = s.max_force {
+        c = c.with_max_force(ForceTolerance::Absolute(f));
+    } else if let Some(f) = s.relative_force {
+        c = c.with_max_force(ForceTolerance::Relative(f));
+    }
+    if let Some(e) = s.energy_change {
+        c = c.with_energy_change(e, 100);
+    }
+    if let Some(t) = s.max_time {
+        c = c.with_max_time(t);
+    }
+    c
+}
+
+/// The result of [`relax`].
+pub struct Relaxed {
+    /// The method's outcome (final state, energies, stop reason, counts).
+    pub outcome: Outcome<TermEnergies>,
+    /// The sampled history, when the scene asked for one.
+    pub history: Option<History<TermEnergies>>,
+    /// The final mesh.
+    pub mesh: TriMesh,
+    /// Its shape measures.
+    pub shape: Shape,
+    /// Wall time of the run (s).
+    pub wall_s: f64,
+}
+
+/// Runs the scene's method from its initial mesh. `progress`, when given, observes every
+/// `progress_stride` iterations (for a progress bar).
+pub fn relax(
+    prepared: &Prepared,
+    progress: Option<(&mut dyn Observer<TermEnergies>, u64)>,
+) -> Result<Relaxed, FormError> {
+    let scene = &prepared.scene;
+    let settings = method_settings(scene);
+    let method = prepared.method;
+    let mut history = scene.output.history.then(History::default);
+    let radius_perturbation = scene.method.perturbation.unwrap_or(1e-3);
+    let perturbation = (radius_perturbation > 0.0).then(|| Perturbation {
+        relative_amplitude: radius_perturbation,
+        seed: scene.method.seed.unwrap_or(1),
+    });
+    let start = Instant::now();
+    let problem = erythro_integrate::ModelProblem::new(&prepared.model);
+    let mut exec = Executor::new(problem, method.solver(&settings))
+        .with_criteria(stop_criteria(scene))
+        .with_perturbation(perturbation)
+        .with_saddle_check((!method.is_dynamics()).then(SaddleCheck::default));
+    if let Some(h) = history.as_mut() {
+        exec = exec.with_observer(h, scene.output.history_stride);
+    }
+    if let Some((obs, stride)) = progress {
+        exec = exec.with_observer(obs, stride);
+    }
+    let outcome = exec
+        .run(prepared.mesh.positions())
+        .map_err(|source| FormError::Integrate {
+            method: method.name().to_owned(),
+            source,
+        })?;
+    let wall_s = start.elapsed().as_secs_f64();
+    let mesh = prepared.mesh.with_positions(outcome.state.x.clone())?;
+    let shape = measure(&mesh)?;
+    Ok(Relaxed {
+        outcome,
+        history,
+        mesh,
+        shape,
+        wall_s,
+    })
+}
+
+/// `summary.json`: the run and the shape it ended in. SI units.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Number of nodes.
+    pub nodes: usize,
+    /// Number of triangles.
+    pub faces: usize,
+    /// Method name.
+    pub method: String,
+    /// Iterations (time steps).
+    pub steps: u64,
+    /// Force (gradient) evaluations, including stability estimates and probes.
+    pub force_evaluations: u64,
+    /// Wall time of the relaxation (s).
+    pub wall_s: f64,
+    /// The criterion that stopped the run.
+    pub stopped_by: String,
+    /// Stretching energy (J).
+    #[serde(rename = "E_S")]
+    pub e_s: f64,
+    /// Bending energy (J).
+    #[serde(rename = "E_B")]
+    pub e_b: f64,
+    /// Global area energy (J).
+    #[serde(rename = "E_A")]
+    pub e_area: f64,
+    /// Local area energy (J).
+    #[serde(rename = "E_a")]
+    pub e_local: f64,
+    /// Volume energy (J).
+    #[serde(rename = "E_V")]
+    pub e_v: f64,
+    /// Total energy (J).
+    #[serde(rename = "E_total")]
+    pub e_total: f64,
+    /// Largest node force at the end (N).
+    pub max_force_n: f64,
+    /// Surface area (m^2).
+    pub area_m2: f64,
+    /// Enclosed volume (m^3).
+    pub volume_m3: f64,
+    /// Reduced volume V / ((4/3) pi (A / 4 pi)^(3/2)).
+    pub reduced_volume: f64,
+    /// Diameter (m).
+    pub diameter_m: f64,
+    /// Maximum thickness (m).
+    pub thickness_max_m: f64,
+    /// Centre thickness (m).
+    pub thickness_centre_m: f64,
+    /// h_max / D.
+    pub aspect_ratio: f64,
+    /// Centre thinner than the rim on both faces.
+    pub biconcave: bool,
+    /// RMS distance of the thickness profile to Evans & Fung's (m).
+    pub evans_fung_rms_m: f64,
+}
+
+impl Summary {
+    /// The summary of a relaxed scene.
+    pub fn new(prepared: &Prepared, relaxed: &Relaxed) -> Self {
+        let e = relaxed.outcome.energy.terms;
+        let s = &relaxed.shape;
+        Self {
+            scene: prepared.scene.name.clone(),
+            nodes: relaxed.mesh.n_vertices(),
+            faces: relaxed.mesh.n_faces(),
+            method: prepared.method.name().to_owned(),
+            steps: relaxed.outcome.state.iter,
+            force_evaluations: relaxed.outcome.n_gradient_evals,
+            wall_s: relaxed.wall_s,
+            stopped_by: stop_name(relaxed.outcome.stop).to_owned(),
+            e_s: e.e_s,
+            e_b: e.e_b,
+            e_area: e.e_area,
+            e_local: e.e_local,
+            e_v: e.e_v,
+            e_total: e.total(),
+            max_force_n: relaxed.outcome.max_force,
+            area_m2: s.area,
+            volume_m3: s.volume,
+            reduced_volume: s.reduced_volume,
+            diameter_m: s.diameter,
+            thickness_max_m: s.thickness_max,
+            thickness_centre_m: s.thickness_centre,
+            aspect_ratio: s.aspect_ratio,
+            biconcave: s.biconcave,
+            evans_fung_rms_m: s.evans_fung_rms,
+        }
+    }
+
+    /// A few lines for a person: shape class, aspect ratio against Evans & Fung, time.
+    pub fn human(&self) -> String {
+        let ef = EvansFung::evans_fung_1972();
+        let ef_aspect = EVANS_FUNG_ASPECT;
+        let class = if self.biconcave {
+            "biconcave disc"
+        } else if self.reduced_volume > 0.99 {
+            "sphere"
+        } else {
+            "convex (not biconcave)"
+        };
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{}: {} nodes, {} ({} steps, {} force evaluations, {:.3} s), stopped by {}",
+            self.scene,
+            self.nodes,
+            self.method,
+            self.steps,
+            self.force_evaluations,
+            self.wall_s,
+            self.stopped_by
+        );
+        let _ = writeln!(
+            s,
+            "shape: {class}; D {:.3} um, h_max {:.3} um, centre {:.3} um, reduced volume {:.3}",
+            self.diameter_m * 1e6,
+            self.thickness_max_m * 1e6,
+            self.thickness_centre_m * 1e6,
+            self.reduced_volume
+        );
+        let _ = writeln!(
+            s,
+            "aspect ratio h_max/D {:.3} against Evans & Fung {:.3} ({:+.1} %); D {:.2} um against {:.2} um",
+            self.aspect_ratio,
+            ef_aspect,
+            100.0 * (self.aspect_ratio / ef_aspect - 1.0),
+            self.diameter_m * 1e6,
+            2.0 * ef.r0 * 1e6
+        );
+        let _ = write!(
+            s,
+            "energy {:.6e} J, max |F| {:.3e} N, A {:.2} um^2, V {:.2} um^3",
+            self.e_total,
+            self.max_force_n,
+            self.area_m2 * 1e12,
+            self.volume_m3 * 1e18
+        );
+        s
+    }
+}
+
+/// h_max / D of the Evans-Fung surface, integrated from its formula
+/// (`rbc_reference_geometry.json`: 2.566 um / 7.82 um).
+pub const EVANS_FUNG_ASPECT: f64 = 0.328;
+
+/// The name `summary.json` gives a stop criterion.
+pub fn stop_name(stop: erythro_integrate::Stop) -> &'static str {
+    use erythro_integrate::Stop;
+    match stop {
+        Stop::ForceTolerance => "force_tolerance",
+        Stop::EnergyChange => "energy_change",
+        Stop::MaxSteps => "max_steps",
+        Stop::ModelTime => "model_time",
+        Stop::RoundOff => "round_off",
+    }
+}
+
+/// Per-node force data of the final state: the total force vector and each term's force
+/// magnitude (N).
+pub fn force_point_data(model: &Model, x: &[Point3<f64>]) -> PointData {
+    let n = x.len();
+    let mut grad = vec![Vector3::zeros(); n];
+    let mut ws = model.workspace();
+    model.gradient_into(x, &mut grad, &mut ws);
+    let total: Vec<Vector3<f64>> = grad.iter().map(|g| -g).collect();
+    let mut data = PointData::default()
+        .with_scalar("force_magnitude", total.iter().map(|f| f.norm()).collect());
+    for term in model.terms() {
+        let mut g = vec![Vector3::zeros(); n];
+        term.accumulate_gradient(x, &mut g, &mut ws);
+        data = data.with_scalar(
+            format!("force_{}", term.name()),
+            g.iter().map(|g| g.norm()).collect(),
+        );
+    }
+    data.with_vector("force", total)
+}
+
+/// The cross-section of `mesh` through its short axis: points `(u, w)` (m) where the surface
+/// meets the plane spanned by the short axis and the first in-plane axis through the
+/// centroid, ordered by angle around the centroid.
+pub fn cross_section(mesh: &TriMesh, shape: &Shape) -> Vec<(f64, f64)> {
+    let c = shape.centroid;
+    let normal = shape.in_plane[1];
+    let (eu, ew) = (shape.in_plane[0], shape.axis);
+    let mut pts = Vec::new();
+    for f in 0..mesh.n_faces() {
+        let p = mesh.triangle(f);
+        let d = p.map(|q| (q - c).dot(&normal));
+        for k in 0..3 {
+            let (a, b) = (k, (k + 1) % 3);
+            if (d[a] < 0.0) != (d[b] < 0.0) {
+                let t = d[a] / (d[a] - d[b]);
+                let q = p[a] + (p[b] - p[a]) * t;
+                pts.push(((q - c).dot(&eu), (q - c).dot(&ew)));
+            }
+        }
+    }
+    pts.sort_by(|a, b| a.1.atan2(a.0).total_cmp(&b.1.atan2(b.0)));
+    pts.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-15 && (a.1 - b.1).abs() < 1e-15);
+    pts
+}
+
+/// The Evans-Fung cross-section, a closed curve of `n` points `(x, z)` (m).
+pub fn evans_fung_section(n: usize) -> Vec<(f64, f64)> {
+    let ef = EvansFung::evans_fung_1972();
+    (0..=n)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            // phi runs over the meridian; the four quadrants mirror it.
+            let phi = (t % std::f64::consts::FRAC_PI_2).min(std::f64::consts::FRAC_PI_2);
+            let q = (t / std::f64::consts::FRAC_PI_2) as usize % 4;
+            let (r, z) = match q {
+                0 => ef.meridian(std::f64::consts::FRAC_PI_2 - phi),
+                1 => {
+                    let (r, z) = ef.meridian(phi);
+                    (-r, z)
+                }
+                2 => {
+                    let (r, z) = ef.meridian(std::f64::consts::FRAC_PI_2 - phi);
+                    (-r, -z)
+                }
+                _ => {
+                    let (r, z) = ef.meridian(phi);
+                    (r, -z)
+                }
+            };
+            (r, z)
+        })
+        .collect()
+}
+
+/// The files [`write_outputs`] wrote.
+#[derive(Debug, Clone, Default)]
+pub struct Written {
+    /// Paths, in the order written.
+    pub files: Vec<PathBuf>,
+}
+
+fn write_text(path: &Path, text: &str, written: &mut Written) -> Result<(), FormError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp",
+        path.file_name()
+            .map(|n| n.to_string_lossy())
+            .unwrap_or_default(),
+        std::process::id()
+    ));
+    let fail = |source| FormError::Write {
+        path: path.to_owned(),
+        source,
+    };
+    std::fs::write(&tmp, text).map_err(fail)?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        fail(e)
+    })?;
+    written.files.push(path.to_owned());
+    Ok(())
+}
+
+/// Writes the outputs the scene asks for into `out_dir` (created if missing).
+pub fn write_outputs(
+    prepared: &Prepared,
+    relaxed: &Relaxed,
+    out_dir: &Path,
+) -> Result<(Summary, Written), FormError> {
+    let out = &prepared.scene.output;
+    std::fs::create_dir_all(out_dir).map_err(|source| FormError::Write {
+        path: out_dir.to_owned(),
+        source,
+    })?;
+    let mut written = Written::default();
+    if !out.mesh_formats.is_empty() {
+        let data = force_point_data(&prepared.model, relaxed.mesh.positions());
+        let options = WriteOptions::default().with_point_data(data);
+        for ext in &out.mesh_formats {
+            let path = out_dir.join(format!("cell.{ext}"));
+            erythro_io::write_mesh_with(&path, &relaxed.mesh, &options)?;
+            written.files.push(path);
+        }
+    }
+    if let Some(h) = relaxed.history.as_ref().filter(|_| out.history) {
+        write_text(&out_dir.join("history.csv"), &history_csv(h), &mut written)?;
+        if out.plots {
+            let t = time_axis(prepared.method, h);
+            let series = |name: &str, f: &dyn Fn(&Sample<TermEnergies>) -> f64| {
+                Series::line(name, h.samples.iter().map(|s| (t.0(s), f(s))).collect())
+            };
+            let energy = Plot {
+                title: format!("Energy of the membrane ({})", prepared.scene.name),
+                x_label: t.1.to_owned(),
+                y_label: "energy E (J)".into(),
+                log_y: true,
+                equal_aspect: false,
+                series: vec![
+                    series("E_total", &|s| s.energy.total),
+                    series("E_S stretching", &|s| s.energy.terms.e_s),
+                    series("E_B bending", &|s| s.energy.terms.e_b),
+                    series("E_A global area", &|s| s.energy.terms.e_area),
+                    series("E_a local area", &|s| s.energy.terms.e_local),
+                    series("E_V volume", &|s| s.energy.terms.e_v),
+                ],
+            };
+            let path = out_dir.join("energy.png");
+            write_png(&path, &energy)?;
+            written.files.push(path);
+            let forces = Plot {
+                title: format!("Forces on the nodes ({})", prepared.scene.name),
+                x_label: t.1.to_owned(),
+                y_label: "force |F| (N)".into(),
+                log_y: true,
+                equal_aspect: false,
+                series: vec![
+                    series("max |F|", &|s| s.max_force),
+                    series("mean |F|", &|s| s.mean_force),
+                ],
+            };
+            let path = out_dir.join("forces.png");
+            write_png(&path, &forces)?;
+            written.files.push(path);
+        }
+    }
+    if out.cross_section {
+        let section = cross_section(&relaxed.mesh, &relaxed.shape);
+        let ef = evans_fung_section(400);
+        let mut csv = String::from("curve,x_m,z_m\n");
+        for (x, z) in &section {
+            let _ = writeln!(csv, "erythro,{x:e},{z:e}");
+        }
+        for (x, z) in &ef {
+            let _ = writeln!(csv, "evans_fung_1972,{x:e},{z:e}");
+        }
+        write_text(&out_dir.join("cross_section.csv"), &csv, &mut written)?;
+        if out.plots {
+            let um = |v: &[(f64, f64)]| v.iter().map(|&(x, z)| (x * 1e6, z * 1e6)).collect();
+            let plot = Plot {
+                title: format!(
+                    "Cross-section through the short axis ({})",
+                    prepared.scene.name
+                ),
+                x_label: "x (um)".into(),
+                y_label: "z (um)".into(),
+                log_y: false,
+                equal_aspect: true,
+                series: vec![
+                    Series::markers("erythro", um(&section)),
+                    Series::line("Evans & Fung 1972", um(&ef)),
+                ],
+            };
+            let path = out_dir.join("cross_section.png");
+            write_png(&path, &plot)?;
+            written.files.push(path);
+        }
+    }
+    let summary = Summary::new(prepared, relaxed);
+    let json = serde_json::to_string_pretty(&summary).expect("a summary always serialises");
+    write_text(&out_dir.join("summary.json"), &(json + "\n"), &mut written)?;
+    Ok((summary, written))
+}
+
+type TimeAxis = (fn(&Sample<TermEnergies>) -> f64, &'static str);
+
+fn time_axis(method: Method, _h: &History<TermEnergies>) -> TimeAxis {
+    if method.is_dynamics() {
+        (|s| s.time, "model time t (s)")
+    } else {
+        (|s| s.iter as f64, "iteration")
+    }
+}
+
+/// `history.csv`: one row per sample.
+pub fn history_csv(h: &History<TermEnergies>) -> String {
+    let mut csv = String::from(
+        "iteration,time_s,E_S,E_B,E_A,E_a,E_V,E_total,kinetic_j,max_force_n,mean_force_n\n",
+    );
+    for s in &h.samples {
+        let e = s.energy.terms;
+        let _ = writeln!(
+            csv,
+            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+            s.iter,
+            s.time,
+            e.e_s,
+            e.e_b,
+            e.e_area,
+            e.e_local,
+            e.e_v,
+            s.energy.total,
+            s.kinetic,
+            s.max_force,
+            s.mean_force
+        );
+    }
+    csv
+}
+
+/// Runs a scene end to end and writes its outputs into `out_dir`.
+pub fn form(
+    scene: &Scene,
+    out_dir: &Path,
+    progress: Option<(&mut dyn Observer<TermEnergies>, u64)>,
+) -> Result<(Summary, Written), FormError> {
+    let prepared = prepare(scene)?;
+    let relaxed = relax(&prepared, progress)?;
+    write_outputs(&prepared, &relaxed, out_dir)
+}
