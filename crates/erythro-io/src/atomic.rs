@@ -18,11 +18,16 @@ where
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let tmp = tempfile::Builder::new()
-        .prefix(".erythro-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(io_err)?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".erythro-").suffix(".tmp");
+    // A temporary file is private (0600) by default; the result should get the usual mode
+    // of a new file (0666 less the umask, which the OS applies).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let tmp = builder.tempfile_in(dir).map_err(io_err)?;
     {
         let mut w = BufWriter::new(tmp.as_file());
         body(&mut w).map_err(io_err)?;

@@ -166,6 +166,26 @@ fn failed_write_leaves_no_file_and_keeps_an_old_one() {
     assert_eq!(names.len(), 1, "{names:?}");
 }
 
+#[cfg(unix)]
+#[test]
+fn written_files_are_not_private() {
+    use std::os::unix::fs::PermissionsExt;
+    let mesh = common::sphere(common::R, 1);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.ply");
+    write_mesh(&path, &mesh).unwrap();
+    let mode = std::fs::metadata(&path).unwrap().permissions().mode();
+    // The same mode as a file created the ordinary way (0666 less the umask).
+    let plain = dir.path().join("plain");
+    std::fs::write(&plain, b"x").unwrap();
+    let plain_mode = std::fs::metadata(&plain).unwrap().permissions().mode();
+    assert_eq!(
+        mode & 0o777,
+        plain_mode & 0o777,
+        "{mode:o} vs {plain_mode:o}"
+    );
+}
+
 #[test]
 fn unknown_extension_is_an_error() {
     let mesh = common::sphere(common::R, 1);
