@@ -179,6 +179,9 @@ fn bad_arguments_exit_2() {
     let (code, _, err) = erythro(&["convert", "missing.obj", "out.ply"]);
     assert_eq!(code, 2);
     assert!(err.contains("missing.obj"), "{err}");
+    let (code, _, err) = erythro(&["convert", s(&obj), "out.ply", "--exterior"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("COMSOL .mphtxt files only"), "{err}");
     let vtk = dir.path().join("octa.vtk");
     let (code, _, err) = erythro(&["convert", s(&obj), s(&vtk)]);
     assert_eq!(code, 0, "{err}");

@@ -27,6 +27,14 @@ pub enum IoError {
         /// Its format.
         format: Format,
     },
+    /// An option was given that does not apply to this file's format.
+    #[error("{path}: {message}")]
+    InvalidOption {
+        /// The file.
+        path: PathBuf,
+        /// Which option, and why it does not apply.
+        message: String,
+    },
     /// The operating system failed to open, read, write or rename a file.
     #[error("{path}: {error}")]
     Io {

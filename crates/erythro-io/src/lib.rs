@@ -354,6 +354,13 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh, IoError> {
 /// Reads a mesh from `path` in the format named by the extension.
 pub fn read_mesh_with(path: &Path, options: &ReadOptions) -> Result<TriMesh, IoError> {
     let format = Format::from_path(path)?;
+    if format != Format::Comsol && (options.entities.is_some() || options.exterior) {
+        // Ignoring them would silently import something other than what was asked for.
+        return Err(IoError::InvalidOption {
+            path: path.to_owned(),
+            message: "geometric entity selection (entities, exterior) applies to COMSOL .mphtxt files only".into(),
+        });
+    }
     let bytes = std::fs::read(path).map_err(|error| IoError::Io {
         path: path.to_owned(),
         error,
