@@ -78,6 +78,10 @@ pub(crate) fn sphere_hull(points: &[Point3<f64>]) -> Result<Vec<[u32; 3]>, MeshE
     let mut region: Vec<u32> = Vec::new();
     let mut horizon: Vec<(u32, u32, u32)> = Vec::new(); // (a, b, outer face)
     let mut last_face = 0u32;
+    // A coarse latitude-longitude grid remembers a recent face near each direction, so the
+    // walk to a new point starts close to it whatever the insertion order.
+    let grid = DirectionGrid::new(n);
+    let mut recent = vec![NONE; grid.n_cells()];
     for q in 0..n as u32 {
         if q == a || q == b || q == c || q == d {
             continue;
@@ -89,7 +93,14 @@ pub(crate) fn sphere_hull(points: &[Point3<f64>]) -> Result<Vec<[u32; 3]>, MeshE
         };
         // The walk finds the face in q's direction; should rounding or an origin on the start
         // tetrahedron's boundary defeat it, scan for the face most facing q.
-        let start = match locate(&faces, &nbr, last_face, pq, &p) {
+        let cell = grid.cell(pq);
+        let near = recent[cell];
+        let from = if near != NONE && alive[near as usize] {
+            near
+        } else {
+            last_face
+        };
+        let start = match locate(&faces, &nbr, from, pq, &p) {
             Some(f) if visible_from(f) => f,
             _ => most_visible(&faces, &alive, pq, &p).ok_or_else(|| {
                 fail(format!(
@@ -156,12 +167,43 @@ pub(crate) fn sphere_hull(points: &[Point3<f64>]) -> Result<Vec<[u32; 3]>, MeshE
             nbr[next as usize][2] = f;
         }
         last_face = first_new;
+        recent[cell] = first_new;
     }
     Ok(faces
         .into_iter()
         .zip(alive)
         .filter_map(|(f, a)| a.then_some(f))
         .collect())
+}
+
+/// Cells of roughly equal solid angle (equal steps in z and in longitude) covering the
+/// sphere, about one per four points.
+struct DirectionGrid {
+    n_z: usize,
+    n_lon: usize,
+}
+
+impl DirectionGrid {
+    fn new(n_points: usize) -> Self {
+        let n_z = ((n_points as f64 / 8.0).sqrt().ceil() as usize).max(1);
+        Self {
+            n_z,
+            n_lon: 2 * n_z,
+        }
+    }
+
+    fn n_cells(&self) -> usize {
+        self.n_z * self.n_lon
+    }
+
+    fn cell(&self, q: Vector3<f64>) -> usize {
+        let norm = q.norm();
+        let z = if norm > 0.0 { q.z / norm } else { 0.0 };
+        let iz = (((z + 1.0) * 0.5 * self.n_z as f64) as usize).min(self.n_z - 1);
+        let lon = q.y.atan2(q.x) + std::f64::consts::PI;
+        let il = ((lon / std::f64::consts::TAU * self.n_lon as f64) as usize).min(self.n_lon - 1);
+        iz * self.n_lon + il
+    }
 }
 
 fn argmax(n: usize, key: impl Fn(u32) -> f64) -> u32 {
