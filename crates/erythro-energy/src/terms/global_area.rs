@@ -2,7 +2,8 @@
 
 use super::TermCore;
 
-/// Global area energy, Eq 7: E_A = 1/2 K_A A0 ((A - A0)/A0)^2, with A the total triangulated area and A0 its reference value (m^2).
+/// Global area energy, Eq 7: E_A = 1/2 K_A A0 ((A - A0)/A0)^2, with A the total triangulated area
+/// and A0 its reference value (m^2).
 ///
 /// Gradient: dE_A/dr = K_A (A - A0)/A0 dA/dr, dA_f/dN_f = n_f/2.
 ///

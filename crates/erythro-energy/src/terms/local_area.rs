@@ -2,7 +2,8 @@
 
 use super::TermCore;
 
-/// Local area energy, Eq 8: E_a = 1/2 K_a sum_faces A_n0 ((A_n - A_n0)/A_n0)^2, with A_n each triangle's current and A_n0 its reference area (m^2).
+/// Local area energy, Eq 8: E_a = 1/2 K_a sum_faces A_n0 ((A_n - A_n0)/A_n0)^2, with A_n each
+/// triangle's current and A_n0 its reference area (m^2).
 ///
 /// Gradient: dE_a/dA_n = K_a (A_n - A_n0)/A_n0.
 ///

@@ -2,7 +2,8 @@
 
 use super::TermCore;
 
-/// Stretching energy, Eqs 1-3: E_S = 1/2 K_S sum_edges (L - L0)^2, with L the current and L0 the reference length of each unique edge (m).
+/// Stretching energy, Eqs 1-3: E_S = 1/2 K_S sum_edges (L - L0)^2, with L the current and L0 the
+/// reference length of each unique edge (m).
 ///
 /// Gradient: dE_S/dr_a = K_S (L - L0) (r_a - r_b) / L for edge (a, b) (Eq 3).
 ///
