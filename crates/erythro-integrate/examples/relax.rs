@@ -2,6 +2,7 @@
 //! i j k per line) with every method and prints one table row per method.
 //!
 //! `cargo run --release -p erythro-integrate --example relax -- <dir> [rel_tol] [methods] [lbfgs_memory]`
+//! (`<dir>` may be `geodesic:M` for a generated class-I geodesic sphere of radius 3.27 um).
 
 use erythro_energy::{Model, Moduli};
 use erythro_integrate::nalgebra::Point3;
@@ -29,15 +30,20 @@ fn main() {
         Some(s) => s.split(',').map(|m| m.parse().unwrap()).collect(),
         None => Method::ALL.to_vec(),
     };
-    let x: Vec<Point3<f64>> = read_rows(&dir.join("nodes.txt"))
-        .into_iter()
-        .map(|r| Point3::new(r[0], r[1], r[2]))
-        .collect();
-    let f: Vec<[u32; 3]> = read_rows(&dir.join("faces.txt"))
-        .into_iter()
-        .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
-        .collect();
-    let mesh = TriMesh::new(x, f).expect("valid mesh");
+    let mesh = match dir.to_str().and_then(|d| d.strip_prefix("geodesic:")) {
+        Some(m) => erythro_mesh::generate::geodesic(m.parse().unwrap(), 0, 3.27e-6).unwrap(),
+        None => {
+            let x: Vec<Point3<f64>> = read_rows(&dir.join("nodes.txt"))
+                .into_iter()
+                .map(|r| Point3::new(r[0], r[1], r[2]))
+                .collect();
+            let f: Vec<[u32; 3]> = read_rows(&dir.join("faces.txt"))
+                .into_iter()
+                .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
+                .collect();
+            TriMesh::new(x, f).expect("valid mesh")
+        }
+    };
     let model = Model::new(&mesh, Moduli::paper()).expect("model");
     println!(
         "method | stop | steps | grad evals | energy evals | escapes | wall (s) | E (J) | V (um^3) | A (um^2) | D (um) | h_max (um) | h_centre (um)"

@@ -25,16 +25,17 @@ pub enum FireVariant {
     Guenole2020,
 }
 
-/// FIRE parameters; the defaults are the published ones.
+/// FIRE parameters, with the published values of each variant
+/// ([`FireParams::bitzek2006`], [`FireParams::guenole2020`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FireParams {
-    /// N_delay: steps with P > 0 before dt may grow, default 5.
+    /// N_delay (N_min in 2006): steps with P > 0 before dt may grow; 5 (2006), 20 (2020).
     pub n_delay: u32,
     /// f_inc: dt growth factor, default 1.1.
     pub f_inc: f64,
     /// f_dec: dt reduction factor on P <= 0, default 0.5.
     pub f_dec: f64,
-    /// alpha_start: initial mixing, default 0.1.
+    /// alpha_start: initial mixing; 0.1 (2006), 0.25 (2020).
     pub alpha_start: f64,
     /// f_alpha: mixing decay, default 0.99.
     pub f_alpha: f64,
@@ -46,8 +47,10 @@ pub struct FireParams {
     pub n_negative_max: u32,
 }
 
-impl Default for FireParams {
-    fn default() -> Self {
+impl FireParams {
+    /// Bitzek et al. 2006: N_min 5, f_inc 1.1, f_dec 0.5, alpha_start 0.1, f_alpha 0.99,
+    /// dt_max = 10 dt (no dt_min; the FIRE 2.0 fields are unused).
+    pub fn bitzek2006() -> Self {
         Self {
             n_delay: 5,
             f_inc: 1.1,
@@ -57,6 +60,25 @@ impl Default for FireParams {
             dt_max_ratio: 10.0,
             dt_min_ratio: 0.02,
             n_negative_max: 2000,
+        }
+    }
+
+    /// Guénolé et al. 2020 (Table 1, as in LAMMPS `min_style fire`): N_delay 20, f_inc 1.1,
+    /// f_dec 0.5, alpha_start 0.25, f_alpha 0.99, dt_max = 10 dt, dt_min = 0.02 dt,
+    /// N_(P<0),max 2000.
+    pub fn guenole2020() -> Self {
+        Self {
+            n_delay: 20,
+            alpha_start: 0.25,
+            ..Self::bitzek2006()
+        }
+    }
+
+    /// The published parameters of `variant`.
+    pub fn published(variant: FireVariant) -> Self {
+        match variant {
+            FireVariant::Bitzek2006 => Self::bitzek2006(),
+            FireVariant::Guenole2020 => Self::guenole2020(),
         }
     }
 }
@@ -69,8 +91,9 @@ pub struct Fire {
     pub variant: FireVariant,
     /// Mass m per node (kg); paper 5e-9. It only sets the time scale.
     pub mass: f64,
-    /// The starting step dt_start. Default `Auto { safety: 0.08 }`, so that
-    /// dt_max = 10 dt_start is 0.8 of the Verlet limit at the start.
+    /// The starting step dt_start. Default `Auto { safety: 0.05 }`, so that
+    /// dt_max = 10 dt_start is half the Verlet limit at the start (the stiffest mode
+    /// stiffens by 1.7x on the way to the disc).
     pub dt: TimeStep,
     /// The published parameters.
     pub params: FireParams,
@@ -82,6 +105,7 @@ pub struct Fire {
     retries: u32,
     prev_x: Vec<Point3<f64>>,
     prev_g: Vec<Vector3<f64>>,
+    e_ref: f64,
 }
 
 impl Fire {
@@ -90,8 +114,8 @@ impl Fire {
         Self {
             variant,
             mass,
-            dt: TimeStep::Auto { safety: 0.08 },
-            params: FireParams::default(),
+            dt: TimeStep::Auto { safety: 0.05 },
+            params: FireParams::published(variant),
             dt0: 0.0,
             alpha: 0.0,
             n_positive: 0,
@@ -100,6 +124,7 @@ impl Fire {
             retries: 0,
             prev_x: Vec::new(),
             prev_g: Vec::new(),
+            e_ref: f64::INFINITY,
         }
     }
 
@@ -171,6 +196,7 @@ impl<P: Problem> Solver<P> for Fire {
         self.retries = 0;
         self.prev_x.clone_from(&state.x);
         self.prev_g.clone_from(&state.grad);
+        self.e_ref = state.energy.map_or(f64::INFINITY, |e| e.total.abs());
         Ok(())
     }
 
@@ -260,6 +286,13 @@ impl<P: Problem> Solver<P> for Fire {
             }
         };
         s.energy = None;
+        // The membrane energies are non-negative and FIRE only removes energy, so a kinetic
+        // energy above twice the starting energy means an unstable step: back off too.
+        let ke = 0.5 * m * dot(vectors_as_flat(&s.v), vectors_as_flat(&s.v));
+        let result = match result {
+            Ok(()) if ke.is_nan() || ke > 2.0 * self.e_ref => Err(crate::EvalFailure::NonFinite),
+            r => r,
+        };
         match result {
             Ok(()) => {
                 s.time += s.dt;

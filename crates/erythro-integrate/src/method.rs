@@ -20,7 +20,7 @@ pub const PAPER_DT: f64 = 1e-5;
 /// Default damping rate gamma (1/s) of the dynamics, chosen so that from the 774-node sphere
 /// the forces settle at about 200 s of model time as in the paper's Figure 5 (see
 /// `docs/model.md`, "Dynamics and damping").
-pub const PAPER_DAMPING: f64 = 0.05;
+pub const PAPER_DAMPING: f64 = 0.075;
 
 /// A method, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -113,7 +113,7 @@ pub struct MethodSettings {
     pub dt: TimeStep,
     /// Adaptive stepping of `verlet` and `euler`; default `None`.
     pub adaptive: Option<Adaptive>,
-    /// Starting step of `fire` and `fire2`; default `Auto { safety: 0.08 }`.
+    /// Starting step of `fire` and `fire2`; default `Auto { safety: 0.05 }`.
     pub fire_dt: TimeStep,
     /// Parameters of `lbfgs`.
     pub lbfgs: LbfgsParams,
@@ -127,7 +127,7 @@ impl MethodSettings {
             damping: PAPER_DAMPING,
             dt: TimeStep::auto(),
             adaptive: None,
-            fire_dt: TimeStep::Auto { safety: 0.08 },
+            fire_dt: TimeStep::Auto { safety: 0.05 },
             lbfgs: LbfgsParams::default(),
         }
     }

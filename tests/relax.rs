@@ -1,0 +1,304 @@
+//! End-to-end relaxation of the paper's model: every method from the sphere to equilibrium,
+//! the documented minimum of the 774-node oracle mesh, the order of the damped Verlet
+//! dynamics at the paper's step, and the stability checks.
+//!
+//! These runs are heavy: in a debug build they print that they skip; run them with
+//! `cargo test --release --test relax`.
+
+use erythro::energy::{Model, Moduli, TermEnergies};
+use erythro::integrate::nalgebra::Point3;
+use erythro::integrate::stability::{LanczosOptions, curvature, verlet_limit};
+use erythro::integrate::{
+    Executor, ForceTolerance, History, IntegrateError, Method, MethodSettings, ModelProblem,
+    Outcome, PAPER_DT, PAPER_MASS, Perturbation, SaddleCheck, Stop, StopCriteria, TimeStep,
+};
+use erythro::mesh::{TriMesh, generate::geodesic, measure};
+use std::path::PathBuf;
+
+const R: f64 = 3.27e-6;
+
+fn heavy(name: &str) -> bool {
+    if cfg!(debug_assertions) {
+        println!("{name}: skipped in a debug build (run cargo test --release --test relax)");
+        return false;
+    }
+    true
+}
+
+fn fib774() -> Option<TriMesh> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/oracle/fib774");
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).ok();
+    let (Some(nodes), Some(faces)) = (read("nodes.txt"), read("faces.txt")) else {
+        println!("{} absent: skipping", dir.display());
+        return None;
+    };
+    let rows = |text: &str| -> Vec<Vec<f64>> {
+        text.lines()
+            .filter(|l| !l.trim().is_empty())
+            .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
+            .collect()
+    };
+    let x = rows(&nodes)
+        .iter()
+        .map(|r| Point3::new(r[0], r[1], r[2]))
+        .collect();
+    let f = rows(&faces)
+        .iter()
+        .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
+        .collect();
+    Some(TriMesh::new(x, f).expect("the oracle mesh is valid"))
+}
+
+fn relax(
+    model: &Model,
+    mesh: &TriMesh,
+    method: Method,
+    settings: &MethodSettings,
+    tol: f64,
+) -> Outcome<TermEnergies> {
+    Executor::new(ModelProblem::new(model), method.solver(settings))
+        .with_criteria(
+            StopCriteria::default()
+                .with_max_force(ForceTolerance::Relative(tol))
+                .with_max_steps(3_000_000),
+        )
+        .with_perturbation(Some(Perturbation::default()))
+        .with_saddle_check(Some(SaddleCheck::default()))
+        .run(mesh.positions())
+        .unwrap_or_else(|e| panic!("{method}: {e}"))
+}
+
+#[test]
+fn every_method_reaches_the_same_equilibrium_on_a_small_sphere() {
+    if !heavy("small sphere") {
+        return;
+    }
+    let mesh = geodesic(4, 0, R).unwrap();
+    assert_eq!(mesh.n_vertices(), 162);
+    let model = Model::new(&mesh, Moduli::paper()).unwrap();
+    // A stronger damping than the paper's (near critical for the soft shape modes) keeps the
+    // dynamics short here; the paper's damping is exercised on the 774-node mesh below.
+    let settings = MethodSettings::paper().with_damping(2.0);
+    let mut results = Vec::new();
+    for method in Method::ALL {
+        let out = relax(&model, &mesh, method, &settings, 1e-7);
+        assert_eq!(out.stop, Stop::ForceTolerance, "{method}");
+        assert!(out.lambda_min.unwrap() > 0.0, "{method} ended at a saddle");
+        let shape = measure(&mesh.with_positions(out.state.x.clone()).unwrap()).unwrap();
+        results.push((method, out.energy, shape));
+    }
+    let (_, e_ref, s_ref) = &results[Method::ALL.len() - 1];
+    for (method, e, s) in &results {
+        let rel = (e.total - e_ref.total).abs() / e_ref.total;
+        assert!(
+            rel < 1e-8,
+            "{method}: E = {:.10e} vs {:.10e} ({rel:.1e})",
+            e.total,
+            e_ref.total
+        );
+        assert!((e.terms.total() - e.total).abs() <= 1e-14 * e.total);
+        assert!(
+            (s.volume - s_ref.volume).abs() < 1e-5 * s_ref.volume,
+            "{method}: V"
+        );
+        assert!(
+            (s.area - s_ref.area).abs() < 1e-5 * s_ref.area,
+            "{method}: A"
+        );
+        assert!(
+            (s.diameter - s_ref.diameter).abs() < 1e-3 * s_ref.diameter,
+            "{method}: D"
+        );
+        assert!(
+            (s.thickness_max - s_ref.thickness_max).abs() < 1e-3 * s_ref.diameter,
+            "{method}: h_max"
+        );
+    }
+}
+
+#[test]
+fn every_method_reaches_the_documented_minimum_of_fib774() {
+    if !heavy("fib774 minimum") {
+        return;
+    }
+    let Some(mesh) = fib774() else { return };
+    let model = Model::new(&mesh, Moduli::paper()).unwrap();
+    let settings = MethodSettings::paper();
+    for method in Method::ALL {
+        let out = relax(&model, &mesh, method, &settings, 1e-6);
+        assert_eq!(out.stop, Stop::ForceTolerance, "{method}");
+        let e = out.energy.total;
+        // Oracle README: E_total = 2.038888e-17 J (7 digits).
+        assert!(
+            (e - 2.038888e-17).abs() < 1e-6 * 2.038888e-17,
+            "{method}: E = {e:.8e}"
+        );
+        let s = measure(&mesh.with_positions(out.state.x.clone()).unwrap()).unwrap();
+        let um = 1e6;
+        assert!(
+            (s.volume * 1e18 - 107.11).abs() < 0.01,
+            "{method}: V = {}",
+            s.volume * 1e18
+        );
+        assert!(
+            (s.area * 1e12 - 133.824).abs() < 0.002,
+            "{method}: A = {}",
+            s.area * 1e12
+        );
+        assert!(
+            (s.diameter * um - 8.09).abs() < 0.01,
+            "{method}: D = {}",
+            s.diameter * um
+        );
+        assert!(
+            (s.thickness_centre * um - 2.229).abs() < 0.005,
+            "{method}: centre thickness {}",
+            s.thickness_centre * um
+        );
+        // The oracle's 2.556 um comes from its own thickness sampling; erythro's profile
+        // (96 radii x 12 azimuths) finds a value within 0.03 um of it.
+        assert!(
+            (s.thickness_max * um - 2.556).abs() < 0.03,
+            "{method}: h_max {}",
+            s.thickness_max * um
+        );
+        assert!(s.biconcave, "{method}: not biconcave");
+        assert!(out.lambda_min.unwrap() > 0.0, "{method}: a saddle");
+    }
+}
+
+#[test]
+fn the_stability_estimate_matches_the_documented_stiffness() {
+    if !heavy("stiffness") {
+        return;
+    }
+    let Some(mesh) = fib774() else { return };
+    let model = Model::new(&mesh, Moduli::paper()).unwrap();
+    let mut problem = ModelProblem::new(&model);
+    let c = curvature(&mut problem, mesh.positions(), &LanczosOptions::default()).unwrap();
+    // Oracle README: lambda_max = 3.28e-4 N/m on the sphere, limit 7.8e-3 s.
+    assert!(
+        (c.lambda_max - 3.28e-4).abs() < 0.01 * 3.28e-4,
+        "{}",
+        c.lambda_max
+    );
+    let limit = verlet_limit(c.lambda_max, PAPER_MASS);
+    assert!((limit - 7.8e-3).abs() < 0.1e-3, "{limit}");
+    let out = relax(&model, &mesh, Method::Lbfgs, &MethodSettings::paper(), 1e-6);
+    let c = curvature(&mut problem, &out.state.x, &LanczosOptions::default()).unwrap();
+    // 5.44e-4 N/m at equilibrium, limit 6.1e-3 s.
+    assert!(
+        (c.lambda_max - 5.44e-4).abs() < 0.01 * 5.44e-4,
+        "{}",
+        c.lambda_max
+    );
+    assert!(c.lambda_min > 0.0);
+}
+
+/// Positions after `t_end` of damped Verlet (or Euler) with step `dt` from the perturbed
+/// sphere.
+fn trajectory(
+    model: &Model,
+    mesh: &TriMesh,
+    method: Method,
+    dt: f64,
+    t_end: f64,
+) -> Vec<Point3<f64>> {
+    let settings = MethodSettings::paper().with_dt(TimeStep::Fixed(dt));
+    let out = Executor::new(ModelProblem::new(model), method.solver(&settings))
+        .with_criteria(
+            StopCriteria::default()
+                .without_max_force()
+                .with_max_time(t_end),
+        )
+        .with_perturbation(Some(Perturbation::default()))
+        .run(mesh.positions())
+        .unwrap();
+    assert_eq!(out.stop, Stop::ModelTime);
+    assert!((out.state.time - t_end).abs() < 1e-9 * t_end);
+    out.state.x
+}
+
+fn max_distance(a: &[Point3<f64>], b: &[Point3<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn paper_step_verlet_matches_larger_steps_to_second_order() {
+    if !heavy("convergence order") {
+        return;
+    }
+    let mesh = geodesic(4, 0, R).unwrap();
+    let model = Model::new(&mesh, Moduli::paper()).unwrap();
+    // 0.04 s is a few periods of the stiffest mode (2 pi / sqrt(lambda_max / m) ~ 0.02 s).
+    let t_end = 0.04;
+    let start = {
+        let mut x = mesh.positions().to_vec();
+        Perturbation::default().apply(&mut x);
+        x
+    };
+    for (method, order) in [(Method::Verlet, 2.0), (Method::Euler, 1.0)] {
+        let reference = trajectory(&model, &mesh, method, PAPER_DT, t_end);
+        let moved = max_distance(&reference, &start);
+        let e1 = max_distance(&trajectory(&model, &mesh, method, 4e-4, t_end), &reference);
+        let e2 = max_distance(&trajectory(&model, &mesh, method, 2e-4, t_end), &reference);
+        let p = (e1 / e2).log2();
+        assert!(
+            (p - order).abs() < 0.2,
+            "{method}: order {p} (errors {e1:.3e}, {e2:.3e})"
+        );
+        assert!(
+            e2 < 0.05 * moved,
+            "{method}: error {e2:.3e} vs displacement {moved:.3e}"
+        );
+    }
+}
+
+#[test]
+fn an_over_large_step_is_caught_and_reported() {
+    if !heavy("over-large dt") {
+        return;
+    }
+    let mesh = geodesic(4, 0, R).unwrap();
+    let model = Model::new(&mesh, Moduli::paper()).unwrap();
+    let settings = MethodSettings::paper().with_dt(TimeStep::Fixed(2e-2));
+    let err = Executor::new(ModelProblem::new(&model), Method::Verlet.solver(&settings))
+        .with_criteria(StopCriteria::default().with_max_time(10.0))
+        .with_perturbation(Some(Perturbation::default()))
+        .run(mesh.positions())
+        .unwrap_err();
+    let IntegrateError::Unstable {
+        step,
+        suggested_dt: Some(suggested),
+        ..
+    } = err
+    else {
+        panic!("unexpected {err}");
+    };
+    assert!(step >= 1);
+    let text = err.to_string();
+    assert!(
+        text.contains("step") && text.contains("t =") && text.contains("suggested dt"),
+        "{text}"
+    );
+    // The suggestion works: the same run at the suggested step goes through.
+    let settings = MethodSettings::paper().with_dt(TimeStep::Fixed(suggested));
+    let mut history = History::default();
+    let out = Executor::new(ModelProblem::new(&model), Method::Verlet.solver(&settings))
+        .with_criteria(
+            StopCriteria::default()
+                .without_max_force()
+                .with_max_time(2.0),
+        )
+        .with_perturbation(Some(Perturbation::default()))
+        .with_observer(&mut history, 50)
+        .run(mesh.positions())
+        .unwrap();
+    assert_eq!(out.stop, Stop::ModelTime);
+    let first = history.samples.first().unwrap();
+    let last = history.samples.last().unwrap();
+    assert!(last.energy.total + last.kinetic < first.energy.total + first.kinetic);
+}
