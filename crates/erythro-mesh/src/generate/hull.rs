@@ -18,6 +18,17 @@ const NONE: u32 = u32::MAX;
 /// general enough position to start a tetrahedron, or when a point ends up off the hull
 /// (coincident points).
 pub(crate) fn sphere_hull(points: &[Point3<f64>]) -> Result<Vec<[u32; 3]>, MeshError> {
+    sphere_hull_with_neighbours(points).map(|(f, _)| f)
+}
+
+/// Faces and, for each face, its three neighbours.
+pub(crate) type Triangulation = (Vec<[u32; 3]>, Vec<[u32; 3]>);
+
+/// [`sphere_hull`] with, for each face, the faces across its edges `(v0, v1)`, `(v1, v2)`,
+/// `(v2, v0)`.
+pub(crate) fn sphere_hull_with_neighbours(
+    points: &[Point3<f64>],
+) -> Result<Triangulation, MeshError> {
     let n = points.len();
     let fail = |reason: String| MeshError::InvalidParameter {
         name: "points",
@@ -169,11 +180,86 @@ pub(crate) fn sphere_hull(points: &[Point3<f64>]) -> Result<Vec<[u32; 3]>, MeshE
         last_face = first_new;
         recent[cell] = first_new;
     }
-    Ok(faces
-        .into_iter()
-        .zip(alive)
-        .filter_map(|(f, a)| a.then_some(f))
-        .collect())
+    let mut new_index = vec![NONE; faces.len()];
+    let mut k = 0u32;
+    for (f, &a) in alive.iter().enumerate() {
+        if a {
+            new_index[f] = k;
+            k += 1;
+        }
+    }
+    let mut out_faces = Vec::with_capacity(k as usize);
+    let mut out_nbr = Vec::with_capacity(k as usize);
+    for (f, &a) in alive.iter().enumerate() {
+        if a {
+            out_faces.push(faces[f]);
+            out_nbr.push(nbr[f].map(|g| new_index[g as usize]));
+        }
+    }
+    Ok((out_faces, out_nbr))
+}
+
+/// Restores the Delaunay (locally convex) property of a triangulation of points on a sphere
+/// by edge flips, after the points moved a little. `nbr` is updated with `faces`. Returns
+/// `false` when it gave up after `max_sweeps` sweeps (the caller then rebuilds the hull).
+pub(crate) fn delaunay_flips(
+    points: &[Vector3<f64>],
+    faces: &mut [[u32; 3]],
+    nbr: &mut [[u32; 3]],
+    max_sweeps: usize,
+) -> bool {
+    let above = |t: [u32; 3], q: u32| {
+        let (a, b, c) = (
+            points[t[0] as usize],
+            points[t[1] as usize],
+            points[t[2] as usize],
+        );
+        let scale = (b - a).norm_squared().max((c - a).norm_squared());
+        (b - a).cross(&(c - a)).dot(&(points[q as usize] - a)) > 1e-12 * scale * scale.sqrt()
+    };
+    for _ in 0..max_sweeps {
+        let mut flipped = false;
+        for f in 0..faces.len() {
+            for e in 0..3 {
+                let g = nbr[f][e] as usize;
+                if g < f {
+                    continue; // each edge once, from its lower face
+                }
+                // Rotate f so the edge is (a, b) and g so it is (b, a, d).
+                let t = faces[f];
+                let (a, b, c) = (t[e], t[(e + 1) % 3], t[(e + 2) % 3]);
+                let Some(eg) = (0..3).find(|&k| faces[g][k] == b && faces[g][(k + 1) % 3] == a)
+                else {
+                    return false;
+                };
+                let d = faces[g][(eg + 2) % 3];
+                if !above([a, b, c], d) {
+                    continue;
+                }
+                let n_bc = nbr[f][(e + 1) % 3];
+                let n_ca = nbr[f][(e + 2) % 3];
+                let n_ad = nbr[g][(eg + 1) % 3];
+                let n_db = nbr[g][(eg + 2) % 3];
+                faces[f] = [a, d, c];
+                nbr[f] = [n_ad, g as u32, n_ca];
+                faces[g] = [d, b, c];
+                nbr[g] = [n_db, n_bc, f as u32];
+                for (outer, from, to) in [(n_ad, g, f), (n_bc, f, g)] {
+                    for slot in nbr[outer as usize].iter_mut() {
+                        if *slot == from as u32 {
+                            *slot = to as u32;
+                        }
+                    }
+                }
+                flipped = true;
+                break; // f changed: move on to the next face
+            }
+        }
+        if !flipped {
+            return true;
+        }
+    }
+    false
 }
 
 /// Cells of roughly equal solid angle (equal steps in z and in longitude) covering the
@@ -299,6 +385,41 @@ mod tests {
         let f = sphere_hull(&p).unwrap();
         assert_eq!(f.len(), 8);
         assert!(crate::TriMesh::new(p, f).is_ok());
+    }
+
+    fn canonical(faces: &[[u32; 3]]) -> Vec<[u32; 3]> {
+        let mut v: Vec<[u32; 3]> = faces
+            .iter()
+            .map(|t| {
+                let r = (0..3).min_by_key(|&r| t[r]).unwrap();
+                [t[r], t[(r + 1) % 3], t[(r + 2) % 3]]
+            })
+            .collect();
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn flips_after_a_move_give_the_new_hull() {
+        let mut u = crate::generate::sphere::fibonacci_points(300);
+        let pts: Vec<Point3<f64>> = u.iter().map(|v| Point3::from(*v)).collect();
+        let (mut faces, mut nbr) = sphere_hull_with_neighbours(&pts).unwrap();
+        // A smooth swirl that changes many diagonals but folds nothing.
+        for (k, v) in u.iter_mut().enumerate() {
+            let w = Vector3::new(-v.y, v.x, 0.0) * (0.02 * (k as f64 * 0.7).sin());
+            *v = (*v + w).normalize();
+        }
+        let before = canonical(&faces);
+        assert!(delaunay_flips(&u, &mut faces, &mut nbr, 64));
+        let pts: Vec<Point3<f64>> = u.iter().map(|v| Point3::from(*v)).collect();
+        let hull = sphere_hull(&pts).unwrap();
+        assert_ne!(
+            before,
+            canonical(&hull),
+            "the move should change the triangulation"
+        );
+        assert_eq!(canonical(&faces), canonical(&hull));
+        assert!(crate::TriMesh::new(pts, faces).is_ok());
     }
 
     #[test]

@@ -1,11 +1,11 @@
 //! Near-uniform sphere meshes with an exact node count (a stand-in for COMSOL's sphere mesh).
 
-use super::hull::sphere_hull;
+use super::hull::{delaunay_flips, sphere_hull, sphere_hull_with_neighbours};
 use crate::error::MeshError;
 use crate::trimesh::TriMesh;
 use nalgebra::{Point3, Vector3};
 
-/// Spring-relaxation iterations of [`uniform_sphere`]; each is followed by a new hull.
+/// Spring-relaxation iterations of [`uniform_sphere`]; each is followed by Delaunay edge flips.
 pub const RELAX_ITERATIONS: usize = 40;
 
 /// A sphere of radius `radius` (m) with exactly `n_nodes` nodes and `2 n_nodes - 4`
@@ -19,7 +19,8 @@ pub const RELAX_ITERATIONS: usize = 40;
 /// Persson & Strang's DistMesh: every edge of the current spherical Delaunay triangulation
 /// pulls or pushes its ends toward a rest length of 1.05 times the equilateral edge for the
 /// mean triangle area, the points are put back onto the sphere, and the triangulation is
-/// rebuilt as the convex hull. (Repulsion-only springs, as DistMesh uses, plateaued at an edge
+/// made Delaunay again by edge flips (a new hull only if the flips give up). The final
+/// triangulation is the convex hull of the final points. (Repulsion-only springs, as DistMesh uses, plateaued at an edge
 /// ratio of 1.52 at 774 nodes; two-sided springs reach 1.48 and turn 12 nodes into an
 /// icosahedron.) At 774 nodes the longest edge is 1.48 times the shortest and the angles lie
 /// in 44-84 degrees; at 10,000 nodes 1.62 and 41-88 degrees.
@@ -44,7 +45,7 @@ pub fn uniform_sphere(n_nodes: usize, radius: f64) -> Result<TriMesh, MeshError>
     }
     super::check_radius(radius)?;
     let mut u = fibonacci_points(n_nodes);
-    let mut faces = sphere_hull_unit(&u)?;
+    let (mut faces, mut nbr) = sphere_hull_with_neighbours(&to_points(&u))?;
     // Ideal edge of an equilateral triangle of area 4 pi / (2 n - 4) on the unit sphere.
     let area = 4.0 * std::f64::consts::PI / (2 * n_nodes - 4) as f64;
     let l0 = 1.05 * (4.0 * area / 3f64.sqrt()).sqrt();
@@ -72,8 +73,14 @@ pub fn uniform_sphere(n_nodes: usize, radius: f64) -> Result<TriMesh, MeshError>
         for (p, d) in u.iter_mut().zip(&disp) {
             *p = (*p + d * 0.2).normalize();
         }
-        faces = sphere_hull_unit(&u)?;
+        // The points moved a little: edge flips restore the Delaunay triangulation far
+        // faster than a new hull; rebuild the hull only if the flips give up.
+        if !delaunay_flips(&u, &mut faces, &mut nbr, 64) {
+            (faces, nbr) = sphere_hull_with_neighbours(&to_points(&u))?;
+        }
     }
+    // The final triangulation is the exact hull of the final points.
+    let faces = sphere_hull(&to_points(&u))?;
     let positions = u.iter().map(|v| Point3::from(v * radius)).collect();
     TriMesh::new(positions, faces)
 }
@@ -91,7 +98,6 @@ pub(crate) fn fibonacci_points(n: usize) -> Vec<Vector3<f64>> {
         .collect()
 }
 
-fn sphere_hull_unit(u: &[Vector3<f64>]) -> Result<Vec<[u32; 3]>, MeshError> {
-    let pts: Vec<Point3<f64>> = u.iter().map(|v| Point3::from(*v)).collect();
-    sphere_hull(&pts)
+fn to_points(u: &[Vector3<f64>]) -> Vec<Point3<f64>> {
+    u.iter().map(|v| Point3::from(*v)).collect()
 }
