@@ -321,6 +321,10 @@ fn edge_pass<const GRAD: bool>(
     let l0s = &prep.l0[start..start + out.len()];
     let bending = k.k_b > 0.0;
     let stretching = k.k_s > 0.0;
+    if !(bending || stretching) {
+        // Only the face terms are on: the edges contribute nothing.
+        return s;
+    }
     for (i, ((h, t), &l0)) in out.iter_mut().zip(tops).zip(l0s).enumerate() {
         let d = x[t.a as usize] - x[t.b as usize];
         let l2 = d.norm_squared();
