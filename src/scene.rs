@@ -218,6 +218,15 @@ impl Scene {
     /// (`key=value` with a dotted key such as `model.K_B=2e-11`; the value is TOML,
     /// strings need no quotes) and validates it.
     pub fn load(name_or_path: &str, overrides: &[String]) -> Result<Self, SceneError> {
+        Self::load_with_text(name_or_path, overrides).map(|(scene, _)| scene)
+    }
+
+    /// As [`Scene::load`], also returning the scene's TOML text with the overrides applied
+    /// (comments and layout kept).
+    pub fn load_with_text(
+        name_or_path: &str,
+        overrides: &[String],
+    ) -> Result<(Self, String), SceneError> {
         let (origin, text) = match BUILTIN_SCENES.iter().find(|(n, _)| *n == name_or_path) {
             Some((n, t)) => (format!("built-in scene {n}"), (*t).to_owned()),
             None => {
@@ -232,7 +241,13 @@ impl Scene {
                 (path.display().to_string(), text)
             }
         };
-        Self::from_toml(&origin, &text, overrides)
+        let text = if overrides.is_empty() {
+            text
+        } else {
+            apply_overrides(&origin, &text, overrides)?
+        };
+        let scene = Self::from_toml(&origin, &text, &[])?;
+        Ok((scene, text))
     }
 
     /// Parses scene text (see [`Scene::load`]); `origin` names it in errors.

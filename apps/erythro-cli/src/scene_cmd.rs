@@ -2,6 +2,7 @@
 
 use erythro::Scene;
 use erythro::scene::BUILTIN_SCENES;
+
 use std::io::Write;
 
 /// Arguments of `erythro scene`.
@@ -37,12 +38,8 @@ pub fn run(args: SceneArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
             }
         }
         SceneAction::Show { name, set } => {
-            let builtin = BUILTIN_SCENES.iter().find(|(n, _)| *n == name);
-            match (builtin, set.is_empty()) {
-                // The built-in text keeps its comments.
-                (Some((_, text)), true) => write!(stdout, "{text}")?,
-                _ => write!(stdout, "{}", Scene::load(&name, &set)?.to_toml())?,
-            }
+            let (_, text) = Scene::load_with_text(&name, &set)?;
+            write!(stdout, "{text}")?;
         }
     }
     Ok(())
