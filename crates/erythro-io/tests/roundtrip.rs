@@ -194,3 +194,40 @@ fn unknown_extension_is_an_error() {
     assert!(err.to_string().contains("unsupported format"), "{err}");
     assert!(!dir.path().join("m.xyz").exists());
 }
+
+mod exact {
+    //! Text formats written with round-trip precision read back bit-exactly for any scale
+    //! and any mantissa bits, not only for the test sphere.
+    use super::common;
+    use erythro_io::{Encoding, WriteOptions, read_mesh, write_mesh_with};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        #[test]
+        fn text_formats_are_bit_exact(exponent in -30i32..30, seed in any::<u64>()) {
+            let base = common::sphere(1.0, 1);
+            // Per-vertex factors with random low bits, at a random power-of-ten scale.
+            let mut state = seed | 1;
+            let positions = base
+                .positions()
+                .iter()
+                .map(|p| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    let f = 1.0 + (state >> 11) as f64 / (1u64 << 53) as f64 * 1e-3;
+                    p * (f * 10f64.powi(exponent))
+                })
+                .collect();
+            let mesh = base.with_positions(positions).unwrap();
+            let dir = tempfile::tempdir().unwrap();
+            for ext in ["obj", "off", "ply", "mphtxt"] {
+                let path = dir.path().join(format!("m.{ext}"));
+                let options = WriteOptions::default().with_encoding(Encoding::Ascii);
+                write_mesh_with(&path, &mesh, &options).unwrap();
+                prop_assert_eq!(&read_mesh(&path).unwrap(), &mesh, "{}", ext);
+            }
+        }
+    }
+}

@@ -11,6 +11,14 @@
 //! `prism`, `hex`, quadratic variants, anything else) is read with the vertex count per
 //! element that the file gives, so unknown types are skipped correctly.
 //!
+//! Layout notes: in versions 1 and 2 each type's block reads `parameter values per element`,
+//! `number of parameters` and then that many parameter values (the count is taken as the
+//! total number of values), the geometric entity indices, then `number of up/down pairs` and
+//! two integers per pair. A version 8 Mesh whose "include geometric model" flag is 1 is
+//! refused with a clear error: the layout of that block is not public in enough detail.
+//! Reading stops at the first object whose class is neither `Mesh` nor `Selection`, since its
+//! length cannot be known.
+//!
 //! ```
 //! use erythro_mesh::comsol::{LengthUnit, SurfaceOptions, read_surface, write_surface};
 //! use erythro_mesh::{TriMesh, nalgebra::Point3};
