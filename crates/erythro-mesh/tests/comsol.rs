@@ -617,3 +617,29 @@ fn error_no_tri_block() {
     let e = err(&format!("{}0 0 1\n8 Geometry\n", header(1)));
     assert!(matches!(e, ComsolError::NoMesh { .. }), "{e}");
 }
+
+#[test]
+fn error_record_header_selection_version_and_two_meshes() {
+    let text = version_4(&format!("1\n3 tri\n3\n4\n{TET_TRIS}0\n"))
+        .replace("0 0 1\n4 Mesh", "0 1 1\n4 Mesh");
+    let e = err(&text);
+    assert!(
+        matches!(
+            e,
+            ComsolError::BadRecordHeader {
+                line: 7,
+                record: 0,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let one = format!("0 0 1\n4 Mesh\n4\n3\n4\n1\n{TET_COORDS}1\n3 tri\n3\n4\n{TET_TRIS}0\n");
+    let two = format!("{}{one}{one}", header(2));
+    let e = err(&two);
+    assert!(matches!(e, ComsolError::Unsupported { .. }), "{e}");
+    assert!(e.to_string().contains("2 Mesh objects"), "{e}");
+    let sel = format!("{}{one}0 0 1\n9 Selection\n3\n1 a\n", header(2));
+    let e = err(&sel);
+    assert!(e.to_string().contains("Selection object version 3"), "{e}");
+}
