@@ -290,8 +290,10 @@ impl<P: Problem> Solver<P> for Fire {
         // energy above twice the starting energy means an unstable step: back off too.
         let ke = 0.5 * m * dot(vectors_as_flat(&s.v), vectors_as_flat(&s.v));
         let result = match result {
-            Ok(()) if ke.is_nan() || ke > 2.0 * self.e_ref => Err(crate::EvalFailure::NonFinite),
-            r => r,
+            Ok(()) if ke.is_nan() || ke > 2.0 * self.e_ref => Err(Instability::EnergyBlowUp {
+                ratio: ke / self.e_ref,
+            }),
+            r => r.map_err(Instability::Evaluation),
         };
         match result {
             Ok(()) => {
@@ -300,7 +302,7 @@ impl<P: Problem> Solver<P> for Fire {
                 self.retries = 0;
                 Ok(())
             }
-            Err(f) => {
+            Err(cause) => {
                 // Back off: return to the last good positions at rest with a smaller step.
                 self.retries += 1;
                 s.x.clone_from(&self.prev_x);
@@ -317,7 +319,7 @@ impl<P: Problem> Solver<P> for Fire {
                         s.iter + 1,
                         s.time,
                         s.dt,
-                        Instability::Evaluation(f),
+                        cause,
                     ))
                 } else {
                     Ok(())
