@@ -347,3 +347,11 @@ fn reference_must_share_connectivity() {
         "a smaller mesh than its reference is stretched"
     );
 }
+
+#[test]
+fn model_and_terms_are_send_and_sync() {
+    fn check<T: Send + Sync>() {}
+    check::<Model>();
+    check::<erythro_energy::Bending>();
+    check::<Workspace>();
+}
