@@ -38,23 +38,23 @@ pub enum FormError {
     #[error("model: {0}")]
     Energy(#[from] EnergyError),
     /// The method failed (an instability, with the step, time and a suggested dt).
-    #[error("{method}: {source}")]
+    #[error("{cause}")]
     Integrate {
         /// The method's name.
         method: String,
         /// The cause.
-        source: IntegrateError,
+        cause: IntegrateError,
     },
     /// A plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
     /// The output folder or a text output could not be written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Write {
         /// The file or folder.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
 }
 
@@ -113,9 +113,9 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, FormError> {
         .method
         .name
         .parse()
-        .map_err(|source| FormError::Integrate {
+        .map_err(|cause| FormError::Integrate {
             method: scene.method.name.clone(),
-            source,
+            cause,
         })?;
     Ok(Prepared {
         scene: scene.clone(),
@@ -208,9 +208,9 @@ pub fn relax(
     }
     let outcome = exec
         .run(prepared.mesh.positions())
-        .map_err(|source| FormError::Integrate {
+        .map_err(|cause| FormError::Integrate {
             method: method.name().to_owned(),
-            source,
+            cause,
         })?;
     let wall_s = start.elapsed().as_secs_f64();
     let mesh = prepared.mesh.with_positions(outcome.state.x.clone())?;
@@ -475,9 +475,9 @@ fn write_text(path: &Path, text: &str, written: &mut Written) -> Result<(), Form
             .unwrap_or_default(),
         std::process::id()
     ));
-    let fail = |source| FormError::Write {
+    let fail = |cause| FormError::Write {
         path: path.to_owned(),
-        source,
+        cause,
     };
     std::fs::write(&tmp, text).map_err(fail)?;
     std::fs::rename(&tmp, path).map_err(|e| {
@@ -495,9 +495,9 @@ pub fn write_outputs(
     out_dir: &Path,
 ) -> Result<(Summary, Written), FormError> {
     let out = &prepared.scene.output;
-    std::fs::create_dir_all(out_dir).map_err(|source| FormError::Write {
+    std::fs::create_dir_all(out_dir).map_err(|cause| FormError::Write {
         path: out_dir.to_owned(),
-        source,
+        cause,
     })?;
     let mut written = Written::default();
     if !out.mesh_formats.is_empty() {

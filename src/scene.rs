@@ -21,12 +21,12 @@ pub enum SceneError {
     #[error("no scene named {0:?}: not a built-in scene ({builtins}) and no such file", builtins = builtin_names())]
     NotFound(String),
     /// The file could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Read {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The TOML is malformed, a key is unknown or missing, or a value has the wrong type.
     #[error("{origin}: {message}")]
@@ -234,9 +234,9 @@ impl Scene {
                 if !path.exists() {
                     return Err(SceneError::NotFound(name_or_path.to_owned()));
                 }
-                let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+                let text = std::fs::read_to_string(path).map_err(|cause| SceneError::Read {
                     path: path.to_owned(),
-                    source,
+                    cause,
                 })?;
                 (path.display().to_string(), text)
             }
