@@ -395,3 +395,22 @@ fn bad_parameters_are_rejected() {
         })
     ));
 }
+
+#[test]
+fn the_perturbation_is_seeded_and_of_the_stated_size() {
+    use erythro_integrate::{Perturbation, rms_radius};
+    let x = start(40);
+    let r = rms_radius(&x);
+    let p = Perturbation::default();
+    let (mut a, mut b) = (x.clone(), x.clone());
+    p.apply(&mut a);
+    p.apply(&mut b);
+    assert_eq!(a, b, "same seed, same displacement");
+    for (moved, orig) in a.iter().zip(&x) {
+        let d = (moved - orig).norm();
+        assert!((d - 1e-3 * r).abs() < 1e-12 * r, "{d} vs {}", 1e-3 * r);
+    }
+    let mut c = x.clone();
+    Perturbation { seed: 1, ..p }.apply(&mut c);
+    assert_ne!(a, c, "another seed, another displacement");
+}
