@@ -394,12 +394,15 @@ fn face_grad_pass(
         }
         if bending {
             // dc/dN_1 = (n_2 - c n_1) / |N_1|
-            let mut wb = Vector3::zeros();
+            // sum over sides of dE/dc (n_other - c n) = sum(dE/dc n_other) - n sum(dE/dc c)
+            let mut sum_n = Vector3::zeros();
+            let mut sum_c = 0.0;
             for side in 0..3 {
                 let h = hinges[t.e[side] as usize];
-                wb += (faces[t.nb[side] as usize].n - g.n * h.c) * h.dedc;
+                sum_n += faces[t.nb[side] as usize].n * h.dedc;
+                sum_c += h.dedc * h.c;
             }
-            w += wb * g.inv_len;
+            w += (sum_n - g.n * sum_c) * g.inv_len;
         }
         let [ia, ib, ic] = t.v.map(|v| v as usize);
         let pa = x[ia].coords;
