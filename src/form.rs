@@ -11,7 +11,7 @@ use erythro_integrate::{
     Executor, ForceTolerance, History, IntegrateError, Method, MethodSettings, Observer, Outcome,
     Perturbation, SaddleCheck, Sample, StopCriteria, TimeStep,
 };
-use erythro_io::plot::{Plot, PlotError, Series, write_png};
+use erythro_io::plot::{Plot, PlotError, Series, write_mesh_png, write_png};
 use erythro_io::{IoError, LengthUnit, PointData, ReadOptions, WriteOptions};
 use erythro_mesh::generate::{EvansFung, geodesic, uniform_sphere};
 use erythro_mesh::measure::{Shape, measure};
@@ -581,6 +581,33 @@ pub fn write_outputs(
             write_png(&path, &plot)?;
             written.files.push(path);
         }
+    }
+    if out.plots {
+        let path = out_dir.join("shape.png");
+        // Drawn in the principal frame, so the disc's short axis is vertical.
+        let sh = &relaxed.shape;
+        let framed: Vec<Point3<f64>> = relaxed
+            .mesh
+            .positions()
+            .iter()
+            .map(|p| {
+                let d = p - sh.centroid;
+                Point3::new(
+                    d.dot(&sh.in_plane[0]),
+                    d.dot(&sh.in_plane[1]),
+                    d.dot(&sh.axis),
+                )
+            })
+            .collect();
+        write_mesh_png(
+            &path,
+            &format!("Final shape ({})", prepared.scene.name),
+            &framed,
+            relaxed.mesh.faces(),
+            0.45,
+            0.5,
+        )?;
+        written.files.push(path);
     }
     let summary = Summary::new(prepared, relaxed);
     let json = serde_json::to_string_pretty(&summary).expect("a summary always serialises");

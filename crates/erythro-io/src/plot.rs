@@ -269,3 +269,115 @@ where
         .draw()?;
     Ok(())
 }
+
+/// A shaded picture of a closed triangle mesh (the paper's Figure 7): the faces drawn back
+/// to front (painter's algorithm) with Lambert shading, seen from `elevation` above the
+/// xy plane and `azimuth` around z (radians). Positions in metres; the picture is to scale.
+pub fn write_mesh_png(
+    path: &Path,
+    title: &str,
+    positions: &[nalgebra::Point3<f64>],
+    faces: &[[u32; 3]],
+    elevation: f64,
+    azimuth: f64,
+) -> Result<(), PlotError> {
+    register_font();
+    if positions.is_empty() || faces.is_empty() {
+        return Err(PlotError::Empty {
+            path: path.to_owned(),
+            what: "a mesh without faces".into(),
+        });
+    }
+    let rot = nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::x_axis(), elevation)
+        * nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), -azimuth);
+    let c: nalgebra::Vector3<f64> = positions
+        .iter()
+        .map(|p| p.coords)
+        .sum::<nalgebra::Vector3<f64>>()
+        / positions.len() as f64;
+    // View coordinates: x to the right, z up, y into the screen after the rotation.
+    let view: Vec<nalgebra::Vector3<f64>> = positions
+        .iter()
+        .map(|p| rot * (p.coords - c) * 1e6)
+        .collect();
+    let light = nalgebra::Vector3::new(-0.4, -0.8, 0.6).normalize();
+    let mut order: Vec<(f64, usize)> = faces
+        .iter()
+        .enumerate()
+        .map(|(f, t)| (t.iter().map(|&i| view[i as usize].y).sum::<f64>(), f))
+        .collect();
+    // Farthest (largest y) first.
+    order.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let extent = view
+        .iter()
+        .map(|v| v.x.abs().max(v.z.abs()))
+        .fold(0.0f64, f64::max)
+        * 1.1;
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "mesh".into());
+    let tmp = dir
+        .unwrap_or_else(|| Path::new("."))
+        .join(format!(".{name}.{}.tmp.png", std::process::id()));
+    let result = (|| -> Result<(), Box<dyn std::error::Error>> {
+        let root = BitMapBackend::new(&tmp, (900, 700)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 28))
+            .margin(20)
+            .build_cartesian_2d(-extent * 9.0 / 7.0..extent * 9.0 / 7.0, -extent..extent)?;
+        for &(_, f) in &order {
+            let [a, b, cc] = faces[f].map(|i| view[i as usize]);
+            let n = (b - a).cross(&(cc - a));
+            let norm = n.norm();
+            if norm == 0.0 || n.y > 0.0 {
+                continue; // degenerate or facing away
+            }
+            let shade = 0.25 + 0.75 * (n / norm).dot(&light).abs();
+            let col = RGBColor(
+                (200.0 * shade) as u8,
+                (40.0 * shade) as u8,
+                (45.0 * shade) as u8,
+            );
+            let pts = vec![(a.x, a.z), (b.x, b.z), (cc.x, cc.z)];
+            chart.draw_series(std::iter::once(Polygon::new(pts.clone(), col.filled())))?;
+            let mut outline = pts;
+            outline.push(outline[0]);
+            chart.draw_series(std::iter::once(PathElement::new(
+                outline,
+                RGBColor(60, 10, 12).mix(0.35),
+            )))?;
+        }
+        // A 1 um scale bar.
+        let (x0, y0) = (-extent * 1.1, -extent * 0.92);
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(x0, y0), (x0 + 1.0, y0)],
+            BLACK.stroke_width(3),
+        )))?;
+        chart.draw_series(std::iter::once(Text::new(
+            "1 um",
+            (x0, y0 + extent * 0.09),
+            ("sans-serif", 18),
+        )))?;
+        root.present()?;
+        Ok(())
+    })();
+    match result {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            PlotError::Draw {
+                path: path.to_owned(),
+                message: e.to_string(),
+            }
+        }),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(PlotError::Draw {
+                path: path.to_owned(),
+                message: e.to_string(),
+            })
+        }
+    }
+}
