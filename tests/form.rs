@@ -49,6 +49,7 @@ fn paper_scene_forms_a_biconcave_disc_with_the_documented_aspect_ratio() {
         "energy.png",
         "forces.png",
         "cross_section.png",
+        "shape.png",
     ] {
         let p = dir.path().join(name);
         assert!(
