@@ -80,7 +80,9 @@ pub enum IntegrateError {
         cause: Instability,
         /// The most likely reason, in words.
         hint: &'static str,
-        /// A step (s) from the stability estimate at the starting configuration, when known.
+        /// A step (s) expected to be stable, when known: at most half of `dt`, and no more
+        /// than half the Verlet limit from Lanczos estimates at the start and at the last
+        /// state that passed the checks (see [`crate::Executor`]).
         suggested_dt: Option<f64>,
     },
     /// The line search could not find an acceptable step.

@@ -9,6 +9,14 @@ use crate::stability::{LanczosOptions, curvature, verlet_limit};
 use crate::state::State;
 use nalgebra::Point3;
 
+/// A failing step that moved a node by more than this many mean edge lengths (the
+/// problem's [`Problem::length_scale`]) was a large move, not a linear instability.
+pub const LARGE_MOVE: f64 = 0.25;
+
+const LARGE_MOVE_HINT: &str = "far from equilibrium the steps moved nodes by a large fraction \
+    of an edge (a smaller dt does not cure this); keep the move limit max_move on (default \
+    0.1 of the mean edge length) or raise the damping";
+
 /// Tolerance on the largest node force max_i |F_i|.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ForceTolerance {
@@ -268,6 +276,10 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
         let mut last_energy: Option<f64> = None;
         let mut escapes = 0u32;
         let mut lambda_min = None;
+        // The last state that passed the safety checks (time steppers only), where a failed
+        // run's suggested dt is estimated.
+        let timed = self.solver.mass().is_some();
+        let mut last_good = start.clone();
         self.observe(&mut state, true)?;
         let stop = loop {
             let (fmax, _) = state.force_stats();
@@ -304,10 +316,13 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
             }
             self.solver
                 .next_iter(&mut self.problem, &mut state)
-                .map_err(|e| self.suggest_dt(e, &start))?;
+                .map_err(|e| self.suggest_dt(e, &state, &start, &last_good))?;
             state.iter += 1;
             self.safety(&state, f0, e_ref)
-                .map_err(|e| self.suggest_dt(e, &start))?;
+                .map_err(|e| self.suggest_dt(e, &state, &start, &last_good))?;
+            if timed {
+                last_good.copy_from_slice(&state.x);
+            }
             self.observe(&mut state, false)?;
         };
         self.observe_final(&mut state)?;
@@ -400,15 +415,54 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
         IntegrateError::unstable(self.solver.name(), state.iter, state.time, state.dt, cause)
     }
 
-    /// Fills in a suggested dt from the curvature at the start.
-    fn suggest_dt(&mut self, mut e: IntegrateError, start: &[Point3<f64>]) -> IntegrateError {
-        if let (IntegrateError::Unstable { suggested_dt, .. }, Some(m)) =
-            (&mut e, self.solver.mass())
-        {
-            if let Ok(c) = curvature(&mut self.problem, start, &LanczosOptions::default()) {
+    /// Fills in a suggested dt, the smallest of half the Verlet limit from fresh Lanczos
+    /// estimates at the start and at the last state that passed the checks, and half the
+    /// step that failed; and names large moves as the likely cause when the failing step
+    /// moved a node by more than [`LARGE_MOVE`] mean edge lengths.
+    fn suggest_dt(
+        &mut self,
+        mut e: IntegrateError,
+        state: &State<P::Terms>,
+        start: &[Point3<f64>],
+        last_good: &[Point3<f64>],
+    ) -> IntegrateError {
+        let IntegrateError::Unstable {
+            dt,
+            suggested_dt,
+            hint,
+            ..
+        } = &mut e
+        else {
+            return e;
+        };
+        let Some(m) = self.solver.mass() else {
+            return e;
+        };
+        let failed = *dt;
+        let mut best = if failed > 0.0 && failed.is_finite() {
+            0.5 * failed
+        } else {
+            f64::INFINITY
+        };
+        for x in [start, last_good] {
+            if let Ok(c) = curvature(&mut self.problem, x, &LanczosOptions::default()) {
                 if c.lambda_max > 0.0 {
-                    *suggested_dt = Some(0.5 * verlet_limit(c.lambda_max, m));
+                    best = best.min(0.5 * verlet_limit(c.lambda_max, m));
                 }
+            }
+        }
+        if best.is_finite() && best > 0.0 {
+            *suggested_dt = Some(best);
+        }
+        if let Some(l) = self.problem.length_scale() {
+            let moved = state
+                .x
+                .iter()
+                .zip(last_good)
+                .map(|(a, b)| (a - b).norm())
+                .fold(0.0, f64::max);
+            if moved > LARGE_MOVE * l {
+                *hint = LARGE_MOVE_HINT;
             }
         }
         e

@@ -12,14 +12,18 @@ use nalgebra::{Point3, Vector3};
 pub struct ModelProblem<'m> {
     model: &'m Model,
     ws: Workspace,
+    mean_edge: f64,
 }
 
 impl<'m> ModelProblem<'m> {
     /// Wraps `model` with a fresh workspace.
     pub fn new(model: &'m Model) -> Self {
+        let l0 = model.reference().edge_lengths();
+        let mean_edge = l0.iter().sum::<f64>() / l0.len().max(1) as f64;
         Self {
             model,
             ws: model.workspace(),
+            mean_edge,
         }
     }
 
@@ -75,5 +79,10 @@ impl Problem for ModelProblem<'_> {
 
     fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<TermEnergies>, EvalFailure> {
         energy(self.model.energy(x, &mut self.ws))
+    }
+
+    /// The mean rest edge length L0 (m) of the model's reference state.
+    fn length_scale(&self) -> Option<f64> {
+        (self.mean_edge > 0.0 && self.mean_edge.is_finite()).then_some(self.mean_edge)
     }
 }

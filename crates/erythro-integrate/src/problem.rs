@@ -75,6 +75,13 @@ pub trait Problem {
 
     /// The energy at `x`.
     fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<Self::Terms>, EvalFailure>;
+
+    /// A typical distance between neighbouring nodes (m), the scale of the largest move per
+    /// step of the time steppers and FIRE (see [`crate::MethodSettings::max_move`]). `None`
+    /// (the default) when the problem has no such scale: then moves are not limited.
+    fn length_scale(&self) -> Option<f64> {
+        None
+    }
 }
 
 impl<P: Problem + ?Sized> Problem for &mut P {
@@ -98,6 +105,9 @@ impl<P: Problem + ?Sized> Problem for &mut P {
     }
     fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<Self::Terms>, EvalFailure> {
         (**self).energy(x)
+    }
+    fn length_scale(&self) -> Option<f64> {
+        (**self).length_scale()
     }
 }
 
@@ -151,6 +161,9 @@ impl<P: Problem> Problem for Counting<P> {
     fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<Self::Terms>, EvalFailure> {
         self.n_energy += 1;
         self.inner.energy(x)
+    }
+    fn length_scale(&self) -> Option<f64> {
+        self.inner.length_scale()
     }
 }
 
