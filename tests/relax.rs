@@ -12,7 +12,11 @@ use erythro::integrate::{
     Executor, ForceTolerance, History, IntegrateError, Method, MethodSettings, ModelProblem,
     Outcome, PAPER_DT, PAPER_MASS, Perturbation, SaddleCheck, Stop, StopCriteria, TimeStep,
 };
-use erythro::mesh::{TriMesh, generate::geodesic, measure};
+use erythro::mesh::{
+    TriMesh,
+    generate::{geodesic, uniform_sphere},
+    measure,
+};
 use std::path::PathBuf;
 
 const R: f64 = 3.27e-6;
@@ -272,6 +276,7 @@ fn an_over_large_step_is_caught_and_reported() {
         .unwrap_err();
     let IntegrateError::Unstable {
         step,
+        dt,
         suggested_dt: Some(suggested),
         ..
     } = err
@@ -279,6 +284,8 @@ fn an_over_large_step_is_caught_and_reported() {
         panic!("unexpected {err}");
     };
     assert!(step >= 1);
+    assert_eq!(dt, 2e-2);
+    assert!(suggested <= 0.5 * dt, "{suggested:e}");
     let text = err.to_string();
     assert!(
         text.contains("step") && text.contains("t =") && text.contains("suggested dt"),
@@ -301,4 +308,146 @@ fn an_over_large_step_is_caught_and_reported() {
     let first = history.samples.first().unwrap();
     let last = history.samples.last().unwrap();
     assert!(last.energy.total + last.kinetic < first.energy.total + first.kinetic);
+}
+
+/// The physiological scene's moduli: the volume penalty K_V = 2000 N/m^2 pulls the sphere
+/// (146 um^3) to V0 = 94 um^3 with forces of about 1e-9 N, 1000 times the paper scene's.
+fn physiological() -> Moduli {
+    Moduli {
+        k_v: 2000.0,
+        k_b: 1.5e-12,
+        ..Moduli::paper()
+    }
+}
+
+#[test]
+fn an_unstable_run_suggests_a_dt_below_the_one_that_failed() {
+    if !heavy("suggested dt") {
+        return;
+    }
+    // Without the move limit, the physiological start blows up in its first steps at any dt
+    // (the first steps move nodes by more than an edge). The error used to suggest the very
+    // dt that had failed.
+    let mesh = uniform_sphere(774, R).unwrap();
+    let model = Model::new(&mesh, physiological()).unwrap();
+    let settings = MethodSettings::paper().with_max_move(None);
+    let err = Executor::new(ModelProblem::new(&model), Method::Verlet.solver(&settings))
+        .with_perturbation(Some(Perturbation::default()))
+        .run(mesh.positions())
+        .unwrap_err();
+    let IntegrateError::Unstable {
+        dt,
+        suggested_dt: Some(suggested),
+        hint,
+        ..
+    } = err.clone()
+    else {
+        panic!("unexpected {err}");
+    };
+    assert!(suggested <= 0.5 * dt, "{suggested:e} vs the failed {dt:e}");
+    assert!(hint.contains("max_move"), "{err}");
+    // The suggestion is stable: at it (with the default move limit) the run dissipates.
+    let settings = MethodSettings::paper().with_dt(TimeStep::Fixed(suggested));
+    let mut history = History::default();
+    let out = Executor::new(ModelProblem::new(&model), Method::Verlet.solver(&settings))
+        .with_criteria(
+            StopCriteria::default()
+                .without_max_force()
+                .with_max_time(0.5),
+        )
+        .with_perturbation(Some(Perturbation::default()))
+        .with_observer(&mut history, 20)
+        .run(mesh.positions())
+        .unwrap();
+    assert_eq!(out.stop, Stop::ModelTime);
+    let mech: Vec<f64> = history
+        .samples
+        .iter()
+        .map(|s| s.energy.total + s.kinetic)
+        .collect();
+    assert!(
+        mech.windows(2).all(|w| w[1] <= w[0]),
+        "E + K rose: {mech:?}"
+    );
+    assert!(mech[mech.len() - 1] < 0.5 * mech[0]);
+}
+
+#[test]
+fn every_method_relaxes_the_physiological_scene_from_the_sphere() {
+    if !heavy("physiological scene") {
+        return;
+    }
+    let mesh = uniform_sphere(774, R).unwrap();
+    let model = Model::new(&mesh, physiological()).unwrap();
+    let settings = MethodSettings::paper();
+    let reference = relax(&model, &mesh, Method::Lbfgs, &settings, 1e-6);
+    let e0 = model.energy(mesh.positions(), &mut model.workspace());
+    for method in [Method::Verlet, Method::Euler, Method::Fire, Method::Fire2] {
+        let out = relax(&model, &mesh, method, &settings, 1e-6);
+        assert_eq!(out.stop, Stop::ForceTolerance, "{method}");
+        assert!(out.lambda_min.unwrap() > 0.0, "{method} ended at a saddle");
+        let e = out.energy.total;
+        assert!(e < 1e-3 * e0.energies.total(), "{method}: E = {e:e}");
+        let rel = (e - reference.energy.total).abs() / reference.energy.total;
+        let s = measure(&mesh.with_positions(out.state.x.clone()).unwrap()).unwrap();
+        println!(
+            "{method}: E = {e:.7e} J ({rel:.1e} from L-BFGS), D = {:.3} um, biconcave {}",
+            s.diameter * 1e6,
+            s.biconcave
+        );
+        assert!(
+            (s.volume - 94e-18).abs() < 0.01e-18,
+            "{method}: V = {:e}",
+            s.volume
+        );
+        if method == Method::Fire2 {
+            // FIRE 2.0 stops in a nearby minimum of the very flat shape modes, 0.9 % higher.
+            assert!(
+                rel < 0.02,
+                "{method}: E = {e:e} vs {:e}",
+                reference.energy.total
+            );
+        } else {
+            // The same minimum as L-BFGS.
+            assert!(
+                rel < 1e-3,
+                "{method}: E = {e:e} vs {:e}",
+                reference.energy.total
+            );
+            assert!(s.biconcave, "{method}: not biconcave");
+        }
+    }
+}
+
+#[test]
+fn the_move_limit_never_acts_in_the_paper_dynamics() {
+    if !heavy("move limit") {
+        return;
+    }
+    // The paper's dynamics (dt = 1e-5 s, m = 5 ug, K_V = 2 N/m^2) with and without the move
+    // limit: bit for bit the same trajectory, so the limit is never triggered there.
+    let mesh = geodesic(4, 0, R).unwrap();
+    let model = Model::new(&mesh, Moduli::paper()).unwrap();
+    for method in [Method::Verlet, Method::Euler] {
+        let run = |max_move| {
+            let settings = MethodSettings::paper()
+                .with_dt(TimeStep::Fixed(PAPER_DT))
+                .with_max_move(max_move);
+            Executor::new(ModelProblem::new(&model), method.solver(&settings))
+                .with_criteria(
+                    StopCriteria::default()
+                        .without_max_force()
+                        .with_max_time(0.05),
+                )
+                .with_perturbation(Some(Perturbation::default()))
+                .run(mesh.positions())
+                .unwrap()
+                .state
+        };
+        let limited = run(MethodSettings::paper().max_move);
+        let free = run(None);
+        assert!(limited.iter >= 4999, "{}", limited.iter);
+        assert_eq!(limited.x, free.x, "{method}");
+        assert_eq!(limited.v, free.v, "{method}");
+    }
 }

@@ -4,7 +4,7 @@
 use crate::error::{Instability, IntegrateError};
 use crate::problem::{Problem, vectors_as_flat};
 use crate::solver::Solver;
-use crate::stability::auto_dt;
+use crate::stability::{auto_dt, verlet_limit};
 use crate::state::State;
 use nalgebra::{Point3, Vector3};
 
@@ -57,6 +57,60 @@ impl Default for Adaptive {
     }
 }
 
+/// Default largest node displacement per step of the time steppers and FIRE, as a fraction
+/// of the mean rest edge length (dimensionless): 0.1.
+pub const DEFAULT_MAX_MOVE: f64 = 0.1;
+
+/// Scales all velocities `v` (m/s) by one factor so that no node moves more than `dmax` (m)
+/// in a step `dt` (s); returns `true` when it did. FIRE's move limit (LAMMPS `dmax`, ASE
+/// `maxstep`); see [`limit_speed`].
+pub fn limit_moves(v: &mut [Vector3<f64>], dt: f64, dmax: f64) -> bool {
+    limit_speed(v, dmax / dt)
+}
+
+/// Scales all velocities `v` (m/s) by one factor so that no node is faster than `vmax`
+/// (m/s); returns `true` when it did.
+///
+/// It takes kinetic energy out of the system and never adds any, so a dissipative run stays
+/// dissipative, and it keeps the direction of motion. It acts only when a node would move by
+/// a sizeable fraction of an edge per step, which happens far from equilibrium (for example
+/// the volume penalty K_V = 2000 N/m^2 pulling the sphere to V0 = 94 um^3 with forces of
+/// 1e-9 N), never in the paper's dynamics.
+pub fn limit_speed(v: &mut [Vector3<f64>], vmax: f64) -> bool {
+    if !vmax.is_finite() {
+        return false;
+    }
+    let v2 = v.iter().map(|v| v.norm_squared()).fold(0.0, f64::max);
+    if v2 > vmax * vmax {
+        let c = vmax / v2.sqrt();
+        for v in v.iter_mut() {
+            *v *= c;
+        }
+        true
+    } else {
+        false
+    }
+}
+
+/// The move limit (m) of `max_move` (fraction of the problem's length scale); infinite when
+/// either is `None`.
+pub(crate) fn resolve_max_move<P: Problem>(
+    problem: &P,
+    max_move: Option<f64>,
+) -> Result<f64, IntegrateError> {
+    let Some(f) = max_move else {
+        return Ok(f64::INFINITY);
+    };
+    if !(f > 0.0 && f.is_finite()) {
+        return Err(IntegrateError::InvalidParameter {
+            name: "max_move",
+            value: f,
+            reason: "must be positive and finite (fraction of the mean edge length)",
+        });
+    }
+    Ok(problem.length_scale().map_or(f64::INFINITY, |l| f * l))
+}
+
 /// The update rule.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scheme {
@@ -82,7 +136,17 @@ pub struct Dynamics {
     pub dt: TimeStep,
     /// Adaptive stepping, default `None`.
     pub adaptive: Option<Adaptive>,
+    /// The move limit: largest node displacement per step at the reference step
+    /// `dt_ref = 1 / sqrt(lambda_max / m)` (half the Verlet limit at the start, the default
+    /// `dt = auto`), as a fraction of the problem's [`Problem::length_scale`] (the mean rest
+    /// edge length of the membrane model), dimensionless. It is enforced as a speed limit
+    /// `v_max = max_move * L / dt_ref` ([`limit_speed`]), so it is the same for every dt and
+    /// the trajectory still converges as dt shrinks. Default `None` here,
+    /// [`DEFAULT_MAX_MOVE`] through [`crate::MethodSettings`].
+    pub max_move: Option<f64>,
     dt0: f64,
+    vmax: f64,
+    capped: u64,
     checkpoint: Checkpoint,
     good_checks: u32,
 }
@@ -114,7 +178,10 @@ impl Dynamics {
             damping,
             dt,
             adaptive: None,
+            max_move: None,
             dt0: 0.0,
+            vmax: f64::INFINITY,
+            capped: 0,
             checkpoint: Checkpoint::default(),
             good_checks: 0,
         }
@@ -126,13 +193,30 @@ impl Dynamics {
         self
     }
 
+    /// Limits each step's largest node displacement to `max_move` times the problem's
+    /// length scale (`None`: no limit).
+    pub fn with_max_move(mut self, max_move: Option<f64>) -> Self {
+        self.max_move = max_move;
+        self
+    }
+
     /// The starting step resolved by `init` (s).
     pub fn initial_dt(&self) -> f64 {
         self.dt0
     }
 
+    /// The speed limit v_max (m/s) resolved by `init` from `max_move` (infinite: none).
+    pub fn speed_limit(&self) -> f64 {
+        self.vmax
+    }
+
+    /// Steps whose speeds were limited by `max_move` so far.
+    pub fn limited_steps(&self) -> u64 {
+        self.capped
+    }
+
     fn step<P: Problem>(
-        &self,
+        &mut self,
         problem: &mut P,
         s: &mut State<P::Terms>,
     ) -> Result<(), crate::EvalFailure> {
@@ -140,8 +224,13 @@ impl Dynamics {
         match self.scheme {
             Scheme::Verlet => {
                 let h = 0.5 * dt;
-                for ((x, v), g) in s.x.iter_mut().zip(s.v.iter_mut()).zip(&s.grad) {
+                for (v, g) in s.v.iter_mut().zip(&s.grad) {
                     *v += (-g / m - *v * gamma) * h;
+                }
+                if limit_speed(&mut s.v, self.vmax) {
+                    self.capped += 1;
+                }
+                for (x, v) in s.x.iter_mut().zip(&s.v) {
                     *x += *v * dt;
                 }
                 problem.gradient_into(&s.x, &mut s.grad)?;
@@ -152,8 +241,13 @@ impl Dynamics {
             }
             Scheme::Euler => {
                 let c = 1.0 / (1.0 + gamma * dt);
-                for ((x, v), g) in s.x.iter_mut().zip(s.v.iter_mut()).zip(&s.grad) {
+                for (v, g) in s.v.iter_mut().zip(&s.grad) {
                     *v = (*v - g * (dt / m)) * c;
+                }
+                if limit_speed(&mut s.v, self.vmax) {
+                    self.capped += 1;
+                }
+                for (x, v) in s.x.iter_mut().zip(&s.v) {
                     *x += *v * dt;
                 }
                 problem.gradient_into(&s.x, &mut s.grad)?;
@@ -232,6 +326,7 @@ impl<P: Problem> Solver<P> for Dynamics {
             });
         }
         if self.dt0 == 0.0 {
+            let mut dt_ref = None;
             self.dt0 = match self.dt {
                 TimeStep::Fixed(dt) => {
                     if !(dt > 0.0 && dt.is_finite()) {
@@ -243,9 +338,24 @@ impl<P: Problem> Solver<P> for Dynamics {
                     }
                     dt
                 }
-                TimeStep::Auto { safety } => auto_dt(problem, &state.x, self.mass, safety)?.0,
+                TimeStep::Auto { safety } => {
+                    let (dt, lambda) = auto_dt(problem, &state.x, self.mass, safety)?;
+                    dt_ref = Some(0.5 * verlet_limit(lambda, self.mass));
+                    dt
+                }
             };
             state.dt = self.dt0;
+            let dmax = resolve_max_move(problem, self.max_move)?;
+            self.vmax = if dmax.is_finite() {
+                let dt_ref = dt_ref.unwrap_or_else(|| {
+                    // A fixed dt: the reference step from the stiffness at the start all the
+                    // same (the dt itself if the estimate fails).
+                    auto_dt(problem, &state.x, self.mass, 0.5).map_or(self.dt0, |r| r.0)
+                });
+                dmax / dt_ref
+            } else {
+                f64::INFINITY
+            };
         }
         state.mass = Some(self.mass);
         let mech = state.energy.map(|e| e.total + state.kinetic_energy());

@@ -7,7 +7,7 @@
 //! energy minimization in atomistic simulations and its implementation in LAMMPS",
 //! Comput. Mater. Sci. 175, 109584 (2020).
 
-use crate::dynamics::TimeStep;
+use crate::dynamics::{TimeStep, limit_moves, resolve_max_move};
 use crate::error::{Instability, IntegrateError};
 use crate::problem::{Problem, dot, vectors_as_flat};
 use crate::solver::Solver;
@@ -97,7 +97,12 @@ pub struct Fire {
     pub dt: TimeStep,
     /// The published parameters.
     pub params: FireParams,
+    /// Largest node displacement per step as a fraction of the problem's length scale
+    /// (FIRE's `maxmove`, dimensionless); default `None` here,
+    /// [`crate::dynamics::DEFAULT_MAX_MOVE`] through [`crate::MethodSettings`].
+    pub max_move: Option<f64>,
     dt0: f64,
+    dmax: f64,
     alpha: f64,
     n_positive: u32,
     n_negative: u32,
@@ -116,7 +121,9 @@ impl Fire {
             mass,
             dt: TimeStep::Auto { safety: 0.05 },
             params: FireParams::published(variant),
+            max_move: None,
             dt0: 0.0,
+            dmax: f64::INFINITY,
             alpha: 0.0,
             n_positive: 0,
             n_negative: 0,
@@ -131,6 +138,13 @@ impl Fire {
     /// Sets the starting step.
     pub fn with_dt(mut self, dt: TimeStep) -> Self {
         self.dt = dt;
+        self
+    }
+
+    /// Limits each step's largest node displacement to `max_move` times the problem's
+    /// length scale (`None`: no limit).
+    pub fn with_max_move(mut self, max_move: Option<f64>) -> Self {
+        self.max_move = max_move;
         self
     }
 
@@ -185,6 +199,7 @@ impl<P: Problem> Solver<P> for Fire {
             };
             state.dt = self.dt0;
         }
+        self.dmax = resolve_max_move(problem, self.max_move)?;
         state.mass = Some(self.mass);
         for v in &mut state.v {
             *v = Vector3::zeros();
@@ -249,6 +264,7 @@ impl<P: Problem> Solver<P> for Fire {
                     *v -= g * (dt / m);
                 }
                 self.mix(s);
+                limit_moves(&mut s.v, dt, self.dmax);
                 for (x, v) in s.x.iter_mut().zip(&s.v) {
                     *x += *v * dt;
                 }
@@ -256,8 +272,11 @@ impl<P: Problem> Solver<P> for Fire {
             }
             FireVariant::Bitzek2006 => {
                 let (dt, h) = (s.dt, 0.5 * s.dt);
-                for ((x, v), g) in s.x.iter_mut().zip(s.v.iter_mut()).zip(&s.grad) {
+                for (v, g) in s.v.iter_mut().zip(&s.grad) {
                     *v -= g * (h / m);
+                }
+                limit_moves(&mut s.v, dt, self.dmax);
+                for (x, v) in s.x.iter_mut().zip(&s.v) {
                     *x += *v * dt;
                 }
                 let r = problem.gradient_into(&s.x, &mut s.grad);

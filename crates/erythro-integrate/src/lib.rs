@@ -62,7 +62,9 @@ pub mod solver;
 pub mod stability;
 pub mod state;
 
-pub use dynamics::{Adaptive, Dynamics, Scheme, TimeStep};
+pub use dynamics::{
+    Adaptive, DEFAULT_MAX_MOVE, Dynamics, Scheme, TimeStep, limit_moves, limit_speed,
+};
 pub use error::{Instability, IntegrateError};
 pub use executor::{
     Executor, ForceTolerance, History, Observer, Outcome, SaddleCheck, Sample, Stop, StopCriteria,

@@ -1,6 +1,6 @@
 //! Methods selected by name: `verlet`, `euler`, `fire`, `fire2`, `lbfgs`.
 
-use crate::dynamics::{Adaptive, Dynamics, TimeStep};
+use crate::dynamics::{Adaptive, DEFAULT_MAX_MOVE, Dynamics, TimeStep};
 use crate::error::IntegrateError;
 use crate::executor::Stop;
 use crate::fire::{Fire, FireVariant};
@@ -68,17 +68,23 @@ impl Method {
         match self {
             Self::Verlet => Box::new(
                 Dynamics::verlet(settings.mass, settings.damping, settings.dt)
-                    .with_adaptive(settings.adaptive),
+                    .with_adaptive(settings.adaptive)
+                    .with_max_move(settings.max_move),
             ),
             Self::Euler => Box::new(
                 Dynamics::euler(settings.mass, settings.damping, settings.dt)
-                    .with_adaptive(settings.adaptive),
+                    .with_adaptive(settings.adaptive)
+                    .with_max_move(settings.max_move),
             ),
             Self::Fire => Box::new(
-                Fire::new(FireVariant::Bitzek2006, settings.mass).with_dt(settings.fire_dt),
+                Fire::new(FireVariant::Bitzek2006, settings.mass)
+                    .with_dt(settings.fire_dt)
+                    .with_max_move(settings.max_move),
             ),
             Self::Fire2 => Box::new(
-                Fire::new(FireVariant::Guenole2020, settings.mass).with_dt(settings.fire_dt),
+                Fire::new(FireVariant::Guenole2020, settings.mass)
+                    .with_dt(settings.fire_dt)
+                    .with_max_move(settings.max_move),
             ),
             Self::Lbfgs => Box::new(Lbfgs::new().with_params(settings.lbfgs)),
         }
@@ -115,6 +121,10 @@ pub struct MethodSettings {
     pub adaptive: Option<Adaptive>,
     /// Starting step of `fire` and `fire2`; default `Auto { safety: 0.05 }`.
     pub fire_dt: TimeStep,
+    /// Largest node displacement per step of `verlet`, `euler`, `fire` and `fire2`, as a
+    /// fraction of the mean rest edge length (dimensionless); default
+    /// `Some(DEFAULT_MAX_MOVE)` = 0.1, `None` for no limit. See [`crate::dynamics::limit_moves`].
+    pub max_move: Option<f64>,
     /// Parameters of `lbfgs`.
     pub lbfgs: LbfgsParams,
 }
@@ -128,6 +138,7 @@ impl MethodSettings {
             dt: TimeStep::auto(),
             adaptive: None,
             fire_dt: TimeStep::Auto { safety: 0.05 },
+            max_move: Some(DEFAULT_MAX_MOVE),
             lbfgs: LbfgsParams::default(),
         }
     }
@@ -141,6 +152,12 @@ impl MethodSettings {
     /// Sets the damping rate gamma (1/s).
     pub fn with_damping(mut self, damping: f64) -> Self {
         self.damping = damping;
+        self
+    }
+
+    /// Sets the largest node displacement per step (fraction of the mean edge length).
+    pub fn with_max_move(mut self, max_move: Option<f64>) -> Self {
+        self.max_move = max_move;
         self
     }
 

@@ -414,3 +414,18 @@ fn the_perturbation_is_seeded_and_of_the_stated_size() {
     Perturbation { seed: 1, ..p }.apply(&mut c);
     assert_ne!(a, c, "another seed, another displacement");
 }
+
+#[test]
+fn the_move_limit_scales_velocities_only_when_a_node_would_move_too_far() {
+    use erythro_integrate::dynamics::limit_moves;
+    let mut v = vec![Vector3::new(3.0, 4.0, 0.0), Vector3::new(0.0, 1.0, 0.0)];
+    // |v|max dt = 5e-3 m against dmax = 1e-2: untouched.
+    assert!(!limit_moves(&mut v, 1e-3, 1e-2));
+    assert_eq!(v[0], Vector3::new(3.0, 4.0, 0.0));
+    // dmax = 1e-3 m: every velocity scaled by 1/5, so the fastest node moves exactly dmax.
+    assert!(limit_moves(&mut v, 1e-3, 1e-3));
+    assert!((v[0].norm() * 1e-3 - 1e-3).abs() < 1e-15);
+    assert!((v[1] - Vector3::new(0.0, 0.2, 0.0)).norm() < 1e-15);
+    // No limit.
+    assert!(!limit_moves(&mut v, 1e-3, f64::INFINITY));
+}
