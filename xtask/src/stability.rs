@@ -287,15 +287,38 @@ pub fn run(args: &StabilityArgs) -> Result<()> {
     )
     .map_err(|e| anyhow::anyhow!("Lanczos estimate: {e}"))?;
     let limit = verlet_limit(c.lambda_max, MASS);
+    // The same estimate at the relaxed disc (L-BFGS), where the stiffest mode is stiffer.
+    let disc = Executor::new(
+        ModelProblem::new(&model),
+        Method::Lbfgs.solver(&MethodSettings::paper()),
+    )
+    .with_criteria(criteria(20_000))
+    .with_perturbation(Some(Perturbation {
+        relative_amplitude: 1e-3,
+        seed: 1,
+    }))
+    .run(base.positions())?;
+    let c_disc = curvature(
+        &mut ModelProblem::new(&model),
+        &disc.state.x,
+        &LanczosOptions::default(),
+    )
+    .map_err(|e| anyhow::anyhow!("Lanczos estimate at the disc: {e}"))?;
+    let limit_disc = verlet_limit(c_disc.lambda_max, MASS);
+    println!(
+        "  at the relaxed disc: lambda_max {:.4e} N/m, limit {limit_disc:.4e} s ({:.2} x the sphere's)",
+        c_disc.lambda_max,
+        limit_disc / limit
+    );
     println!(
         "dt sweep on {n_sweep} nodes: lambda_max {:.4e} N/m (Lanczos, {} products), estimated limit 2/sqrt(lambda_max/m) = {limit:.4e} s (m = {MASS:e} kg)",
         c.lambda_max, c.n_products
     );
     let factors: &[f64] = if ci {
-        &[0.5, 0.9, 1.1, 1.5, 3.0]
+        &[0.5, 0.7, 0.9, 1.1, 1.5, 3.0]
     } else {
         &[
-            0.25, 0.5, 0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 4.0,
+            0.25, 0.5, 0.6, 0.7, 0.75, 0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.25, 1.5, 2.0, 4.0,
         ]
     };
     let sweep_steps = if ci { 2000 } else { 4000 };
@@ -530,8 +553,9 @@ pub fn run(args: &StabilityArgs) -> Result<()> {
     let mut limits = Table::new(&[
         "method",
         "nodes",
-        "estimate 2/sqrt(lambda_max/m) (s)",
-        "largest dt / estimate that ran all steps",
+        "estimate 2/sqrt(lambda_max/m) at the sphere (s)",
+        "at the disc (s)",
+        "largest dt / sphere estimate that ran all steps",
         "blow-ups: dt / estimate (at step)",
     ]);
     for method in [Method::Verlet, Method::Euler] {
@@ -559,6 +583,7 @@ pub fn run(args: &StabilityArgs) -> Result<()> {
             method.name().into(),
             n_sweep.to_string(),
             format!("{limit:.4e}"),
+            format!("{limit_disc:.4e} ({:.2} x)", limit_disc / limit),
             format!("{stable:.2}"),
             if unstable.is_empty() {
                 "none".into()
@@ -568,7 +593,7 @@ pub fn run(args: &StabilityArgs) -> Result<()> {
         ]);
     }
     println!(
-        "Observed stability limits ({sweep_steps} steps from the sphere, damping {DAMPING}/s, no move limit; the estimate is at the sphere, and the disc the run moves toward is stiffer):\n\n{}",
+        "Observed stability limits ({sweep_steps} steps from the sphere, damping {DAMPING}/s, no move limit; a run that blows up late has reached the stiffer shapes on the way to the disc):\n\n{}",
         limits.markdown()
     );
     println!(
