@@ -187,6 +187,12 @@ impl Model {
         self.parallel
     }
 
+    /// The mesh edges `[a, b]` (a < b, topology order): the graph that the stretching and
+    /// bending terms couple, for example to build a preconditioner.
+    pub fn edges(&self) -> impl ExactSizeIterator<Item = [u32; 2]> + '_ {
+        self.prep.edges.iter().map(|e| [e.a, e.b])
+    }
+
     /// Number of vertices the model expects.
     pub fn n_vertices(&self) -> usize {
         self.prep.n_vertices
