@@ -44,24 +44,36 @@ fn sphere_774() -> (TriMesh, &'static str) {
     }
 }
 
+/// The methods timed: every [`Method`] with its defaults, and plain L-BFGS (no
+/// preconditioner, memory 10: the default before the preconditioner) for comparison.
+fn variants() -> Vec<(String, Method, MethodSettings)> {
+    let mut v: Vec<_> = Method::ALL
+        .into_iter()
+        .map(|m| (m.name().to_string(), m, MethodSettings::paper()))
+        .collect();
+    let mut plain = MethodSettings::paper();
+    plain.lbfgs.preconditioner = None;
+    plain.lbfgs.memory = 10;
+    v.push(("lbfgs_plain_m10".to_string(), Method::Lbfgs, plain));
+    v
+}
+
 fn relax(
     model: &Model,
     mesh: &TriMesh,
     method: Method,
+    settings: &MethodSettings,
 ) -> erythro::integrate::Outcome<erythro::energy::TermEnergies> {
-    Executor::new(
-        ModelProblem::new(model),
-        method.solver(&MethodSettings::paper()),
-    )
-    .with_criteria(
-        StopCriteria::default()
-            .with_max_force(ForceTolerance::Relative(TOL))
-            .with_max_steps(3_000_000),
-    )
-    .with_perturbation(Some(Perturbation::default()))
-    .with_saddle_check(Some(SaddleCheck::default()))
-    .run(mesh.positions())
-    .unwrap()
+    Executor::new(ModelProblem::new(model), method.solver(settings))
+        .with_criteria(
+            StopCriteria::default()
+                .with_max_force(ForceTolerance::Relative(TOL))
+                .with_max_steps(3_000_000),
+        )
+        .with_perturbation(Some(Perturbation::default()))
+        .with_saddle_check(Some(SaddleCheck::default()))
+        .run(mesh.positions())
+        .unwrap()
 }
 
 fn to_equilibrium(c: &mut Criterion) {
@@ -71,11 +83,11 @@ fn to_equilibrium(c: &mut Criterion) {
         .with_parallelism(Parallelism::Serial);
     let mut g = c.benchmark_group(format!("sphere_to_equilibrium/{name}"));
     g.sample_size(10);
-    for method in Method::ALL {
-        let out = relax(&model, &mesh, method);
+    for (label, method, settings) in variants() {
+        let out = relax(&model, &mesh, method, &settings);
         let shape = measure(&mesh.with_positions(out.state.x.clone()).unwrap()).unwrap();
         println!(
-            "{method}: stop {:?}, steps {}, gradient evaluations {}, energy evaluations {}, \
+            "{label}: stop {:?}, steps {}, gradient evaluations {}, energy evaluations {}, \
              model time {:.1} s, E = {:.7e} J, V = {:.3} um^3, A = {:.3} um^2, D = {:.3} um, \
              h_max = {:.3} um, h_centre = {:.3} um",
             out.stop,
@@ -91,9 +103,9 @@ fn to_equilibrium(c: &mut Criterion) {
             shape.thickness_centre * 1e6,
         );
         g.bench_with_input(
-            BenchmarkId::new(method.name(), mesh.n_vertices()),
+            BenchmarkId::new(label, mesh.n_vertices()),
             &method,
-            |b, &m| b.iter(|| relax(&model, &mesh, black_box(m))),
+            |b, &m| b.iter(|| relax(&model, &mesh, black_box(m), &settings)),
         );
     }
     g.finish();

@@ -6,10 +6,16 @@
 //! force evaluation 10-50 us) argmin's L-BFGS costs about 70 us per iteration of its own
 //! (it allocates a new `Vec<f64>` per vector operation), more than the evaluation itself;
 //! this one allocates nothing after `init`. The numbers are in `docs/model.md`.
+//!
+//! By default the initial inverse Hessian of the two-loop recursion is `gamma P^-1`, P the
+//! shifted graph Laplacian of the mesh ([`crate::precond`]), with `gamma = s.y / y.P^-1 y`;
+//! `P^-1 y` of each pair is kept (one solve per accepted step), so the recursion itself needs
+//! no solve. [`LbfgsParams::preconditioner`] `= None` gives plain L-BFGS.
 
 use crate::error::IntegrateError;
 use crate::executor::Stop;
 use crate::perturb::rms_radius;
+use crate::precond::LaplacianPreconditioner;
 use crate::problem::{Energy, Problem, as_flat, as_flat_mut, dot, vectors_as_flat};
 use crate::solver::Solver;
 use crate::state::State;
@@ -18,7 +24,7 @@ use nalgebra::{Point3, Vector3};
 /// L-BFGS parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LbfgsParams {
-    /// Pairs (s, y) kept, default 10.
+    /// Pairs (s, y) kept, default 20 (10 before the preconditioner; see `docs/model.md`).
     pub memory: usize,
     /// Sufficient-decrease constant c1 of the Wolfe conditions, default `1e-4`.
     pub c1: f64,
@@ -32,17 +38,23 @@ pub struct LbfgsParams {
     /// Energy differences below this fraction of |E| are round-off (dimensionless),
     /// default `1e-13`: below it the sufficient-decrease test is relaxed to the curvature test.
     pub noise: f64,
+    /// Shift c (dimensionless) of the graph-Laplacian preconditioner P = L + c I over the
+    /// problem's [`Problem::graph_edges`] (see [`crate::precond`]); `None` for plain
+    /// L-BFGS (initial inverse Hessian gamma I). Default `Some(0.1)`. Problems without a
+    /// graph run plain L-BFGS.
+    pub preconditioner: Option<f64>,
 }
 
 impl Default for LbfgsParams {
     fn default() -> Self {
         Self {
-            memory: 10,
+            memory: 20,
             c1: 1e-4,
             c2: 0.9,
             max_evals: 30,
             initial_step: 1e-3,
             noise: 1e-13,
+            preconditioner: Some(0.1),
         }
     }
 }
@@ -64,6 +76,13 @@ pub struct Lbfgs {
     gt: Vec<Vector3<f64>>,
     scale: f64,
     stalled: bool,
+    precond: Option<LaplacianPreconditioner>,
+    /// P^-1 y_i per pair (preconditioned runs).
+    w: Vec<Vec<f64>>,
+    /// P^-1 g at the current point (preconditioned runs).
+    pg: Vec<f64>,
+    /// P^-1 g at the trial point being accepted.
+    pg_new: Vec<f64>,
 }
 
 /// A line-search point: step, energy, directional derivative.
@@ -86,7 +105,15 @@ impl Lbfgs {
         self
     }
 
-    /// Direction d = -H g by the two-loop recursion.
+    /// `true` when `init` built the preconditioner (it needs
+    /// [`LbfgsParams::preconditioner`] and the problem's [`Problem::graph_edges`]).
+    pub fn is_preconditioned(&self) -> bool {
+        self.precond.is_some()
+    }
+
+    /// Direction d = -H g by the two-loop recursion. With a preconditioner the initial
+    /// inverse Hessian is `gamma P^-1`, applied without a solve: P^-1 q = P^-1 g -
+    /// sum a_i P^-1 y_i from the stored `pg` and `w` (one solve per accepted step instead).
     fn direction(&mut self, g: &[f64]) {
         self.d.copy_from_slice(g);
         let m = self.s.len();
@@ -98,7 +125,23 @@ impl Lbfgs {
                 *d -= ai * y;
             }
         }
-        if self.len > 0 {
+        if self.precond.is_some() {
+            self.d.copy_from_slice(&self.pg);
+            for k in 0..self.len {
+                let i = (self.head + m - 1 - k) % m;
+                let ai = self.a[i];
+                for (d, w) in self.d.iter_mut().zip(&self.w[i]) {
+                    *d -= ai * w;
+                }
+            }
+            if self.len > 0 {
+                let i = (self.head + m - 1) % m;
+                let gamma = dot(&self.s[i], &self.y[i]) / dot(&self.y[i], &self.w[i]);
+                for d in &mut self.d {
+                    *d *= gamma;
+                }
+            }
+        } else if self.len > 0 {
             let i = (self.head + m - 1) % m;
             let gamma = dot(&self.s[i], &self.y[i]) / dot(&self.y[i], &self.y[i]);
             for d in &mut self.d {
@@ -272,6 +315,28 @@ impl<P: Problem> Solver<P> for Lbfgs {
         self.a = vec![0.0; p.memory];
         self.d = vec![0.0; n3];
         self.g_old = vec![0.0; n3];
+        let n = state.x.len();
+        if self.precond.as_ref().is_none_or(|p| p.n() != n) {
+            self.precond = match (p.preconditioner, problem.graph_edges()) {
+                (Some(shift), Some(edges)) => {
+                    let pre = LaplacianPreconditioner::new(n, edges, shift);
+                    if pre.is_none() {
+                        return Err(IntegrateError::InvalidParameter {
+                            name: "lbfgs preconditioner shift",
+                            value: shift,
+                            reason: "must be positive and finite, with edges between existing nodes",
+                        });
+                    }
+                    pre
+                }
+                _ => None,
+            };
+        }
+        if self.precond.is_some() {
+            self.w = vec![vec![0.0; n3]; p.memory];
+            self.pg = vec![0.0; n3];
+            self.pg_new = vec![0.0; n3];
+        }
         self.xt = state.x.clone();
         self.gt = vec![Vector3::zeros(); state.x.len()];
         self.scale = rms_radius(&state.x);
@@ -284,6 +349,10 @@ impl<P: Problem> Solver<P> for Lbfgs {
             state.energy = Some(e);
         }
         state.mass = None;
+        if let Some(pre) = &mut self.precond {
+            self.pg.copy_from_slice(vectors_as_flat(&state.grad));
+            pre.solve(&mut self.pg);
+        }
         Ok(())
     }
 
@@ -345,6 +414,14 @@ impl<P: Problem> Solver<P> for Lbfgs {
             .zip(&self.g_old)
         {
             *y = gn - go;
+        }
+        if let Some(pre) = &mut self.precond {
+            self.pg_new.copy_from_slice(vectors_as_flat(&self.gt));
+            pre.solve(&mut self.pg_new);
+            for ((w, a), b) in self.w[i].iter_mut().zip(&self.pg_new).zip(&self.pg) {
+                *w = a - b;
+            }
+            std::mem::swap(&mut self.pg, &mut self.pg_new);
         }
         let sy = dot(&self.s[i], &self.y[i]);
         if sy > 1e-12 * dot(&self.s[i], &self.s[i]).sqrt() * dot(&self.y[i], &self.y[i]).sqrt() {

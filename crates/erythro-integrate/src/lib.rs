@@ -56,6 +56,7 @@ pub mod lbfgs;
 pub mod method;
 pub mod model;
 pub mod perturb;
+pub mod precond;
 pub mod problem;
 mod rng;
 pub mod solver;

@@ -13,6 +13,7 @@ pub struct ModelProblem<'m> {
     model: &'m Model,
     ws: Workspace,
     mean_edge: f64,
+    edges: Vec<[u32; 2]>,
 }
 
 impl<'m> ModelProblem<'m> {
@@ -24,6 +25,7 @@ impl<'m> ModelProblem<'m> {
             model,
             ws: model.workspace(),
             mean_edge,
+            edges: model.edges().collect(),
         }
     }
 
@@ -84,5 +86,10 @@ impl Problem for ModelProblem<'_> {
     /// The mean rest edge length L0 (m) of the model's reference state.
     fn length_scale(&self) -> Option<f64> {
         (self.mean_edge > 0.0 && self.mean_edge.is_finite()).then_some(self.mean_edge)
+    }
+
+    /// The mesh edges.
+    fn graph_edges(&self) -> Option<&[[u32; 2]]> {
+        Some(&self.edges)
     }
 }

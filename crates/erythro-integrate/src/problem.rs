@@ -82,6 +82,13 @@ pub trait Problem {
     fn length_scale(&self) -> Option<f64> {
         None
     }
+
+    /// The graph of nodes coupled by the energy (mesh edges `[a, b]`), from which L-BFGS
+    /// builds its preconditioner ([`crate::LbfgsParams::preconditioner`]). `None` (the
+    /// default) when there is none.
+    fn graph_edges(&self) -> Option<&[[u32; 2]]> {
+        None
+    }
 }
 
 impl<P: Problem + ?Sized> Problem for &mut P {
@@ -108,6 +115,9 @@ impl<P: Problem + ?Sized> Problem for &mut P {
     }
     fn length_scale(&self) -> Option<f64> {
         (**self).length_scale()
+    }
+    fn graph_edges(&self) -> Option<&[[u32; 2]]> {
+        (**self).graph_edges()
     }
 }
 
@@ -165,6 +175,9 @@ impl<P: Problem> Problem for Counting<P> {
     fn length_scale(&self) -> Option<f64> {
         self.inner.length_scale()
     }
+    fn graph_edges(&self) -> Option<&[[u32; 2]]> {
+        self.inner.graph_edges()
+    }
 }
 
 /// The positions as one flat slice `[x0, y0, z0, x1, ...]` (m), without copying.
@@ -204,9 +217,25 @@ pub fn force_stats(grad: &[Vector3<f64>]) -> (f64, f64) {
     (max, mean)
 }
 
-/// Dot product of two flat slices.
+/// Dot product of two flat slices, with four partial sums so that the compiler can use
+/// packed instructions (a single running sum is one long dependency chain).
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(a, b)| a * b).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(a, b)| a * b)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// `true` when every entry is finite.
