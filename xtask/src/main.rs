@@ -46,14 +46,21 @@ fn reexec_release() -> Result<Option<i32>> {
     Ok(Some(status.code().unwrap_or(1)))
 }
 
-fn main() -> Result<()> {
+fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    if let Some(code) = reexec_release()? {
-        std::process::exit(code);
-    }
-    match &cli.command {
-        Command::Validate(a) => validate::run(a),
-        Command::BenchAccuracy(a) => bench::run(a),
-        Command::Stability(a) => stability::run(a),
+    let result = reexec_release().and_then(|code| match code {
+        Some(code) => std::process::exit(code),
+        None => match &cli.command {
+            Command::Validate(a) => validate::run(a),
+            Command::BenchAccuracy(a) => bench::run(a),
+            Command::Stability(a) => stability::run(a),
+        },
+    });
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
     }
 }
