@@ -44,18 +44,13 @@ fn sphere_774() -> (TriMesh, &'static str) {
     }
 }
 
-/// The methods timed: every [`Method`] with its defaults, and plain L-BFGS (no
-/// preconditioner, memory 10: the default before the preconditioner) for comparison.
+/// The methods timed: every [`Method`] with its defaults (`lbfgs` is plain L-BFGS,
+/// `plbfgs` the graph-Laplacian preconditioned one).
 fn variants() -> Vec<(String, Method, MethodSettings)> {
-    let mut v: Vec<_> = Method::ALL
+    Method::ALL
         .into_iter()
         .map(|m| (m.name().to_string(), m, MethodSettings::paper()))
-        .collect();
-    let mut plain = MethodSettings::paper();
-    plain.lbfgs.preconditioner = None;
-    plain.lbfgs.memory = 10;
-    v.push(("lbfgs_plain_m10".to_string(), Method::Lbfgs, plain));
-    v
+        .collect()
 }
 
 fn relax(

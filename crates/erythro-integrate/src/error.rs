@@ -59,7 +59,7 @@ pub enum IntegrateError {
         reason: &'static str,
     },
     /// An unknown method name.
-    #[error("unknown method '{0}' (expected verlet, euler, fire, fire2 or lbfgs)")]
+    #[error("unknown method '{0}' (expected verlet, euler, fire, fire2, lbfgs or plbfgs)")]
     UnknownMethod(String),
     /// The run became unstable and could not recover.
     #[error(

@@ -7,10 +7,11 @@
 //! (it allocates a new `Vec<f64>` per vector operation), more than the evaluation itself;
 //! this one allocates nothing after `init`. The numbers are in `docs/model.md`.
 //!
-//! By default the initial inverse Hessian of the two-loop recursion is `gamma P^-1`, P the
+//! With [`LbfgsParams::preconditioner`] (method `plbfgs`) the initial inverse Hessian of the
+//! two-loop recursion is `gamma P^-1`, P the
 //! shifted graph Laplacian of the mesh ([`crate::precond`]), with `gamma = s.y / y.P^-1 y`;
 //! `P^-1 y` of each pair is kept (one solve per accepted step), so the recursion itself needs
-//! no solve. [`LbfgsParams::preconditioner`] `= None` gives plain L-BFGS.
+//! no solve. `None` (the default, method `lbfgs`) gives plain L-BFGS.
 
 use crate::error::IntegrateError;
 use crate::executor::Stop;
@@ -24,7 +25,7 @@ use nalgebra::{Point3, Vector3};
 /// L-BFGS parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LbfgsParams {
-    /// Pairs (s, y) kept, default 20 (10 before the preconditioner; see `docs/model.md`).
+    /// Pairs (s, y) kept, default 10 (20 in [`LbfgsParams::preconditioned`]).
     pub memory: usize,
     /// Sufficient-decrease constant c1 of the Wolfe conditions, default `1e-4`.
     pub c1: f64,
@@ -40,21 +41,34 @@ pub struct LbfgsParams {
     pub noise: f64,
     /// Shift c (dimensionless) of the graph-Laplacian preconditioner P = L + c I over the
     /// problem's [`Problem::graph_edges`] (see [`crate::precond`]); `None` for plain
-    /// L-BFGS (initial inverse Hessian gamma I). Default `Some(0.1)`. Problems without a
-    /// graph run plain L-BFGS.
+    /// L-BFGS (initial inverse Hessian gamma I). Default `None`; `Some(0.1)` in
+    /// [`LbfgsParams::preconditioned`] (method `plbfgs`). Problems without a graph run plain
+    /// L-BFGS.
     pub preconditioner: Option<f64>,
 }
 
 impl Default for LbfgsParams {
     fn default() -> Self {
         Self {
-            memory: 20,
+            memory: 10,
             c1: 1e-4,
             c2: 0.9,
             max_evals: 30,
             initial_step: 1e-3,
             noise: 1e-13,
+            preconditioner: None,
+        }
+    }
+}
+
+impl LbfgsParams {
+    /// The parameters of `plbfgs`: the graph-Laplacian preconditioner with shift 0.1 and
+    /// memory 20 (the best of the measured combinations, `docs/model.md`).
+    pub fn preconditioned() -> Self {
+        Self {
+            memory: 20,
             preconditioner: Some(0.1),
+            ..Self::default()
         }
     }
 }

@@ -1,4 +1,4 @@
-//! Methods selected by name: `verlet`, `euler`, `fire`, `fire2`, `lbfgs`.
+//! Methods selected by name: `verlet`, `euler`, `fire`, `fire2`, `lbfgs`, `plbfgs`.
 
 use crate::dynamics::{Adaptive, DEFAULT_MAX_MOVE, Dynamics, TimeStep};
 use crate::error::IntegrateError;
@@ -35,16 +35,20 @@ pub enum Method {
     Fire2,
     /// L-BFGS with a strong Wolfe line search (`lbfgs`).
     Lbfgs,
+    /// L-BFGS preconditioned by the shifted graph Laplacian of the mesh (`plbfgs`), the
+    /// fastest method here (see `docs/model.md`, "Minimisers").
+    Plbfgs,
 }
 
 impl Method {
     /// Every method.
-    pub const ALL: [Method; 5] = [
+    pub const ALL: [Method; 6] = [
         Self::Verlet,
         Self::Euler,
         Self::Fire,
         Self::Fire2,
         Self::Lbfgs,
+        Self::Plbfgs,
     ];
 
     /// The method's name.
@@ -55,6 +59,7 @@ impl Method {
             Self::Fire => "fire",
             Self::Fire2 => "fire2",
             Self::Lbfgs => "lbfgs",
+            Self::Plbfgs => "plbfgs",
         }
     }
 
@@ -87,6 +92,7 @@ impl Method {
                     .with_max_move(settings.max_move),
             ),
             Self::Lbfgs => Box::new(Lbfgs::new().with_params(settings.lbfgs)),
+            Self::Plbfgs => Box::new(Lbfgs::new().with_params(settings.plbfgs)),
         }
     }
 }
@@ -125,8 +131,10 @@ pub struct MethodSettings {
     /// fraction of the mean rest edge length (dimensionless); default
     /// `Some(DEFAULT_MAX_MOVE)` = 0.1, `None` for no limit. See [`crate::dynamics::limit_moves`].
     pub max_move: Option<f64>,
-    /// Parameters of `lbfgs`.
+    /// Parameters of `lbfgs` (plain: [`LbfgsParams::default`]).
     pub lbfgs: LbfgsParams,
+    /// Parameters of `plbfgs` ([`LbfgsParams::preconditioned`]).
+    pub plbfgs: LbfgsParams,
 }
 
 impl MethodSettings {
@@ -140,6 +148,7 @@ impl MethodSettings {
             fire_dt: TimeStep::Auto { safety: 0.05 },
             max_move: Some(DEFAULT_MAX_MOVE),
             lbfgs: LbfgsParams::default(),
+            plbfgs: LbfgsParams::preconditioned(),
         }
     }
 

@@ -217,25 +217,9 @@ pub fn force_stats(grad: &[Vector3<f64>]) -> (f64, f64) {
     (max, mean)
 }
 
-/// Dot product of two flat slices, with four partial sums so that the compiler can use
-/// packed instructions (a single running sum is one long dependency chain).
+/// Dot product of two flat slices.
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(a, b)| a * b)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    a.iter().zip(b).map(|(a, b)| a * b).sum()
 }
 
 /// `true` when every entry is finite.
