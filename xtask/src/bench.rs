@@ -330,7 +330,26 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 if front.contains(&i) { "yes" } else { "" }.into(),
             ]);
         }
-        let _ = writeln!(md, "\n## {n} nodes\n\n{}", t.markdown());
+        let mut on_front: Vec<&str> = front.iter().map(|&i| mine[i].method.as_str()).collect();
+        on_front.sort_unstable();
+        on_front.dedup();
+        let fastest = |m: &str, limit: f64| {
+            mine.iter()
+                .filter(|r| r.method == m && r.rms_m <= limit)
+                .map(|r| r.cpu_s)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let _ = writeln!(
+            md,
+            "\n## {n} nodes\n\nOn the Pareto front (CPU time against RMS distance): {}. \
+             Least CPU time to an RMS distance below 1 nm: L-BFGS {:.2} s, FIRE {:.2} s, \
+             Verlet {:.2} s (inf: not reached).\n\n{}",
+            on_front.join(", "),
+            fastest("lbfgs", 1e-9),
+            fastest("fire", 1e-9),
+            fastest("verlet", 1e-9),
+            t.markdown()
+        );
         println!("\n{n} nodes:\n{}", t.markdown());
         // The plot: log10 of the wall time against the RMS distance on a log axis.
         let point = |r: &Row| (r.cpu_s.max(0.01).log10(), r.rms_m * 1e6);

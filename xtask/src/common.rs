@@ -147,16 +147,20 @@ impl Table {
     /// The table as Markdown.
     pub fn markdown(&self) -> String {
         let n = self.header.len();
-        let mut w: Vec<usize> = self.header.iter().map(|h| h.chars().count()).collect();
+        let mut w: Vec<usize> = self
+            .header
+            .iter()
+            .map(|h| escape(h).chars().count())
+            .collect();
         for r in &self.rows {
             for (i, c) in r.iter().enumerate().take(n) {
-                w[i] = w[i].max(c.chars().count());
+                w[i] = w[i].max(escape(c).chars().count());
             }
         }
         let line = |cells: &[String]| {
             let mut s = String::from("|");
             for (i, wi) in w.iter().enumerate() {
-                let c = cells.get(i).map(String::as_str).unwrap_or("");
+                let c = cells.get(i).map(|c| escape(c)).unwrap_or_default();
                 let _ = write!(s, " {c:<wi$} |");
             }
             s.push('\n');
@@ -173,6 +177,11 @@ impl Table {
         }
         s
     }
+}
+
+/// A table cell with `|` escaped, so that it does not split the Markdown cell.
+fn escape(cell: &str) -> String {
+    cell.replace('|', "\\|")
 }
 
 /// SplitMix64: a small seeded generator for reproducible perturbations.

@@ -130,7 +130,7 @@ fn relax(c: Relax) -> Report {
             if !finite {
                 return Report {
                     verdict: Verdict::NonFinite(format!(
-                        "E {:e}, max|F| {:e}",
+                        "E {:e}, F_max {:e}",
                         out.energy.total, out.max_force
                     )),
                     stable: Some(true),
@@ -144,7 +144,7 @@ fn relax(c: Relax) -> Report {
                 .and_then(|m| measure(&m).map_err(|e| e.to_string()));
             let detail = |s: &str| match &shape {
                 Ok(sh) => format!(
-                    "{s} after {steps} steps, max|F|/start {:.1e}, D {:.2} um, h_max/D {:.3}",
+                    "{s} after {steps} steps, F_max/start {:.1e}, D {:.2} um, h_max/D {:.3}",
                     out.max_force / out.initial_max_force,
                     sh.diameter * 1e6,
                     sh.aspect_ratio

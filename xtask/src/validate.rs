@@ -284,7 +284,8 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
         ));
     }
     checks.push(("paper-dynamics is biconcave".into(), dynamics.biconcave));
-    let mut gradient_rows = Table::new(&["model", "nodes", "max |FD - analytic| / max |grad|"]);
+    let mut gradient_rows =
+        Table::new(&["model", "nodes", "max abs(FD - analytic) / max abs(grad)"]);
     let physiological_moduli = moduli(&erythro::Scene::load("physiological", &[])?);
     for (label, m) in [
         ("paper (Table 1)", Moduli::paper()),
