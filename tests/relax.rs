@@ -278,6 +278,7 @@ fn an_over_large_step_is_caught_and_reported() {
         step,
         dt,
         suggested_dt: Some(suggested),
+        hint,
         ..
     } = err
     else {
@@ -285,6 +286,8 @@ fn an_over_large_step_is_caught_and_reported() {
     };
     assert!(step >= 1);
     assert_eq!(dt, 2e-2);
+    // Beyond the linear limit the move limit is no cure, and the error says so.
+    assert!(hint.contains("stability limit"), "{hint}");
     assert!(suggested <= 0.5 * dt, "{suggested:e}");
     let text = err.to_string();
     assert!(

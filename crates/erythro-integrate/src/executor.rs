@@ -418,7 +418,8 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
     /// Fills in a suggested dt, the smallest of half the Verlet limit from fresh Lanczos
     /// estimates at the start and at the last state that passed the checks, and half the
     /// step that failed; and names large moves as the likely cause when the failing step
-    /// moved a node by more than [`LARGE_MOVE`] mean edge lengths.
+    /// moved a node by more than [`LARGE_MOVE`] mean edge lengths at a dt inside the Verlet
+    /// limit at the start.
     fn suggest_dt(
         &mut self,
         mut e: IntegrateError,
@@ -444,13 +445,16 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
         } else {
             f64::INFINITY
         };
-        for x in [start, last_good] {
+        // Verlet limits at the start and at the last good state.
+        let mut limits = [f64::INFINITY; 2];
+        for (x, limit) in [start, last_good].into_iter().zip(&mut limits) {
             if let Ok(c) = curvature(&mut self.problem, x, &LanczosOptions::default()) {
                 if c.lambda_max > 0.0 {
-                    best = best.min(0.5 * verlet_limit(c.lambda_max, m));
+                    *limit = verlet_limit(c.lambda_max, m);
                 }
             }
         }
+        best = best.min(0.5 * limits[0].min(limits[1]));
         if best.is_finite() && best > 0.0 {
             *suggested_dt = Some(best);
         }
@@ -461,7 +465,9 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
                 .zip(last_good)
                 .map(|(a, b)| (a - b).norm())
                 .fold(0.0, f64::max);
-            if moved > LARGE_MOVE * l {
+            // Large moves at a dt inside the start's linear stability limit: not a dt
+            // problem (the last good state may already be tangled, so its limit is not used).
+            if moved > LARGE_MOVE * l && failed < limits[0] {
                 *hint = LARGE_MOVE_HINT;
             }
         }
