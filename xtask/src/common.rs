@@ -115,8 +115,21 @@ pub fn quiet_overrides(extra: &[&str]) -> Vec<String> {
 
 /// Loads a scene with overrides, prepares and relaxes it.
 pub fn run_scene(name: &str, overrides: &[String]) -> Result<(Prepared, Relaxed)> {
+    run_scene_with_method(name, overrides, None)
+}
+
+/// As [`run_scene`], with the method replaced by `method` (a name `Method` parses, also
+/// one that scene files do not offer, such as `plbfgs`).
+pub fn run_scene_with_method(
+    name: &str,
+    overrides: &[String],
+    method: Option<&str>,
+) -> Result<(Prepared, Relaxed)> {
     let scene = Scene::load(name, overrides).with_context(|| format!("scene {name}"))?;
-    let prepared = prepare(&scene).with_context(|| format!("scene {name}"))?;
+    let mut prepared = prepare(&scene).with_context(|| format!("scene {name}"))?;
+    if let Some(m) = method {
+        prepared.method = m.parse().with_context(|| format!("method {m}"))?;
+    }
     let relaxed = relax(&prepared, None).with_context(|| format!("scene {name}"))?;
     Ok((prepared, relaxed))
 }
