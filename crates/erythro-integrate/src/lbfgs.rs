@@ -25,7 +25,7 @@ use nalgebra::{Point3, Vector3};
 /// L-BFGS parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LbfgsParams {
-    /// Pairs (s, y) kept, default 10 (20 in [`LbfgsParams::preconditioned`]).
+    /// Pairs (s, y) kept, default 10 (30 in [`LbfgsParams::preconditioned`]).
     pub memory: usize,
     /// Sufficient-decrease constant c1 of the Wolfe conditions, default `1e-4`.
     pub c1: f64,
@@ -63,10 +63,10 @@ impl Default for LbfgsParams {
 
 impl LbfgsParams {
     /// The parameters of `plbfgs`: the graph-Laplacian preconditioner with shift 0.1 and
-    /// memory 20 (the best of the measured combinations, `docs/model.md`).
+    /// memory 30 (the fastest of the measured combinations, `docs/model.md`).
     pub fn preconditioned() -> Self {
         Self {
-            memory: 20,
+            memory: 30,
             preconditioner: Some(0.1),
             ..Self::default()
         }
