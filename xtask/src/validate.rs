@@ -1,7 +1,10 @@
 //! `cargo xtask validate`: the built-in scenes against Evans & Fung, the agreement of the
 //! paper's minimiser and dynamics, a finite-difference gradient check and mesh convergence.
 
-use crate::common::{Reference, SplitMix64, Table, quiet_overrides, run_scene, um, write_atomic};
+use crate::common::{
+    Reference, SplitMix64, Table, quiet_overrides, run_scene, run_scene_with_method, um,
+    write_atomic,
+};
 use anyhow::{Context, Result, bail};
 use erythro::energy::{Model, Moduli};
 use erythro::form::{Relaxed, cross_section, evans_fung_section, moduli};
@@ -39,6 +42,11 @@ pub const GRADIENT_TOLERANCE: f64 = 1e-6;
 /// than 20,000 iterations at 10,242 nodes; at 1e-5 the measures are within 0.2 % of the
 /// state after 20,000 iterations, far below the differences between meshes).
 pub const CONVERGENCE_TOLERANCE: f64 = 1e-5;
+/// Method of the convergence runs: the `paper` scene's own (plain L-BFGS). The
+/// preconditioned `plbfgs` reaches the same shapes (within 0.1 %) but was not faster at
+/// 10,242 nodes (9,966 iterations, 69 s against 34,977 and 60 s, measured on the shared
+/// 2-core machine).
+pub const CONVERGENCE_METHOD: &str = "lbfgs";
 /// dt (s) of the shortened paper-dynamics run.
 pub const SHORT_DT: f64 = 4e-3;
 
@@ -316,8 +324,9 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             "stop.max_steps=100000".to_string(),
         ];
         let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
-        let (_, relaxed) = run_scene("paper", &quiet_overrides(&extra))
-            .with_context(|| format!("convergence run on geodesic ({f}, 0)"))?;
+        let (_, relaxed) =
+            run_scene_with_method("paper", &quiet_overrides(&extra), Some(CONVERGENCE_METHOD))
+                .with_context(|| format!("convergence run on geodesic ({f}, 0)"))?;
         println!(
             "  paper on geodesic ({f},0): {} nodes, {} iterations, {:.2} s, stopped by {}",
             relaxed.mesh.n_vertices(),
@@ -346,7 +355,11 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
     for (label, get, scale) in measures {
         let v: Vec<f64> = conv.iter().map(get).collect();
         let mut row = vec![label.to_string()];
-        row.extend(v.iter().map(|x| format!("{:.5}", x * scale)));
+        row.extend(v.iter().map(|x| match label {
+            "iterations" => format!("{x:.0}"),
+            "time (s)" => format!("{x:.2}"),
+            _ => format!("{:.5}", x * scale),
+        }));
         if matches!(label, "time (s)" | "iterations") {
             row.push(String::new());
         } else {
@@ -360,7 +373,7 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
         ctable.row(row);
     }
     println!(
-        "Mesh convergence (paper model, geodesic meshes; p = log2(|m1 - m2| / |m2 - m3|)):\n\n{}",
+        "Mesh convergence (paper model, geodesic meshes, {CONVERGENCE_METHOD} to {CONVERGENCE_TOLERANCE:e}; p = log2(|m1 - m2| / |m2 - m3|)):\n\n{}",
         ctable.markdown()
     );
 
@@ -421,7 +434,7 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
     let _ = writeln!(
         md,
         "## Mesh convergence\n\nThe paper scene on geodesic meshes ({}, 0), ({}, 0), ({}, 0), \
-         relaxed by L-BFGS to max|F| < {CONVERGENCE_TOLERANCE:e} x its start; observed order \
+         relaxed by {CONVERGENCE_METHOD} to max|F| < {CONVERGENCE_TOLERANCE:e} x its start; observed order \
          p = log2(|m1 - m2| / |m2 - m3|) (the edge halves at each refinement).\n\n{}",
         freqs[0],
         freqs[1],
