@@ -362,11 +362,15 @@ impl Scene {
             }
         }
         let me = &self.method;
-        if !matches!(me.name.as_str(), "lbfgs" | "fire" | "verlet" | "euler") {
+        if me.name.parse::<erythro_integrate::Method>().is_err() {
+            let names: Vec<&str> = erythro_integrate::Method::ALL
+                .iter()
+                .map(|m| m.name())
+                .collect();
             return Err(bad(
                 "method.name",
                 &me.name,
-                "the method must be lbfgs, fire, verlet or euler",
+                &format!("unknown method; one of {}", names.join(", ")),
             ));
         }
         for (key, v) in [("method.mass", me.mass), ("method.dt", me.dt)] {

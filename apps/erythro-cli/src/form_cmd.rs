@@ -18,7 +18,7 @@ pub struct FormArgs {
     /// Override a scene key, e.g. `--set model.K_B=2e-11` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Shortcut for `--set method.name=NAME` (lbfgs, fire, fire2, verlet, euler).
+    /// Shortcut for `--set method.name=NAME` (lbfgs, plbfgs, fire, fire2, verlet, euler).
     #[arg(long)]
     pub method: Option<String>,
     /// Shortcut for the initial (and reference) mesh: a mesh file.
