@@ -149,3 +149,13 @@ fn a_scene_without_history_writes_no_history_files() {
     names.sort();
     assert_eq!(names, ["cell.off", "cross_section.csv", "summary.json"]);
 }
+
+#[test]
+fn every_method_name_of_the_integrators_is_a_valid_scene_method() {
+    for m in erythro::integrate::Method::ALL {
+        let set = [format!("method.name={}", m.name())];
+        let scene = Scene::load("paper", &set).unwrap_or_else(|e| panic!("{}: {e}", m.name()));
+        assert_eq!(scene.method.name, m.name());
+    }
+    assert!(Scene::load("paper", &["method.name=newton".into()]).is_err());
+}
