@@ -3,7 +3,6 @@
 
 use erythro_mesh::TriMesh;
 use erythro_mesh::nalgebra::{Point3, Vector3};
-use std::collections::HashMap;
 use std::path::PathBuf;
 
 /// The radius of the paper's initial sphere (m).
@@ -29,64 +28,9 @@ impl Rng {
     }
 }
 
-/// An icosahedron subdivided `n` times and projected to a sphere of radius `r` (m).
+/// An icosahedron subdivided `n` times (the geodesic sphere (2^n, 0)) of radius `r` (m).
 pub fn icosphere(n: usize, r: f64) -> TriMesh {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut p: Vec<Vector3<f64>> = [
-        [-1.0, t, 0.0],
-        [1.0, t, 0.0],
-        [-1.0, -t, 0.0],
-        [1.0, -t, 0.0],
-        [0.0, -1.0, t],
-        [0.0, 1.0, t],
-        [0.0, -1.0, -t],
-        [0.0, 1.0, -t],
-        [t, 0.0, -1.0],
-        [t, 0.0, 1.0],
-        [-t, 0.0, -1.0],
-        [-t, 0.0, 1.0],
-    ]
-    .iter()
-    .map(|v| Vector3::new(v[0], v[1], v[2]).normalize())
-    .collect();
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..n {
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-        let mut nf = Vec::with_capacity(f.len() * 4);
-        for &[a, b, c] in &f {
-            let mut m = |i: u32, j: u32| {
-                *mid.entry((i.min(j), i.max(j))).or_insert_with(|| {
-                    p.push(((p[i as usize] + p[j as usize]) * 0.5).normalize());
-                    (p.len() - 1) as u32
-                })
-            };
-            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
-            nf.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        f = nf;
-    }
-    TriMesh::new(p.into_iter().map(|v| Point3::from(v * r)).collect(), f).unwrap()
+    erythro_mesh::generate::geodesic(1 << n, 0, r).expect("a valid geodesic sphere")
 }
 
 /// Every vertex moved by up to `amp` (m) per coordinate, reproducibly from `seed`.
