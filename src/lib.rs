@@ -4,7 +4,7 @@
 //! This facade re-exports the workspace crates so that one dependency brings them all:
 //! [`mesh`] (triangle meshes, generators, measurement), [`energy`] (the membrane model),
 //! [`integrate`] (dynamics and minimisers) and [`io`] (file formats). It also holds the
-//! [`scene`]s and the [`form`] pipeline behind `erythro form`.
+//! [`scene`]s and the [`form`](mod@form) pipeline behind `erythro form`.
 //!
 //! ```
 //! use erythro::energy::{Model, Moduli};
