@@ -224,6 +224,43 @@ pub fn relax(
     })
 }
 
+/// The paper's five energies and their sum (J), named as in the paper for JSON output
+/// (`summary.json`, `erythro energy --json`).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct EnergyTerms {
+    /// Stretching energy (J).
+    #[serde(rename = "E_S")]
+    pub e_s: f64,
+    /// Bending energy (J).
+    #[serde(rename = "E_B")]
+    pub e_b: f64,
+    /// Global area energy (J).
+    #[serde(rename = "E_A")]
+    pub e_area: f64,
+    /// Local area energy (J).
+    #[serde(rename = "E_a")]
+    pub e_local: f64,
+    /// Volume energy (J).
+    #[serde(rename = "E_V")]
+    pub e_v: f64,
+    /// Total energy (J).
+    #[serde(rename = "E_total")]
+    pub e_total: f64,
+}
+
+impl From<TermEnergies> for EnergyTerms {
+    fn from(e: TermEnergies) -> Self {
+        Self {
+            e_s: e.e_s,
+            e_b: e.e_b,
+            e_area: e.e_area,
+            e_local: e.e_local,
+            e_v: e.e_v,
+            e_total: e.total(),
+        }
+    }
+}
+
 /// `summary.json`: the run and the shape it ended in. SI units.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Summary {
@@ -243,24 +280,9 @@ pub struct Summary {
     pub wall_s: f64,
     /// The criterion that stopped the run.
     pub stopped_by: String,
-    /// Stretching energy (J).
-    #[serde(rename = "E_S")]
-    pub e_s: f64,
-    /// Bending energy (J).
-    #[serde(rename = "E_B")]
-    pub e_b: f64,
-    /// Global area energy (J).
-    #[serde(rename = "E_A")]
-    pub e_area: f64,
-    /// Local area energy (J).
-    #[serde(rename = "E_a")]
-    pub e_local: f64,
-    /// Volume energy (J).
-    #[serde(rename = "E_V")]
-    pub e_v: f64,
-    /// Total energy (J).
-    #[serde(rename = "E_total")]
-    pub e_total: f64,
+    /// Per-term and total energies, flattened into the JSON as `E_S` ... `E_total`.
+    #[serde(flatten)]
+    pub energy: EnergyTerms,
     /// Largest node force at the end (N).
     pub max_force_n: f64,
     /// Surface area (m^2).
@@ -297,12 +319,7 @@ impl Summary {
             force_evaluations: relaxed.outcome.n_gradient_evals,
             wall_s: relaxed.wall_s,
             stopped_by: stop_name(relaxed.outcome.stop).to_owned(),
-            e_s: e.e_s,
-            e_b: e.e_b,
-            e_area: e.e_area,
-            e_local: e.e_local,
-            e_v: e.e_v,
-            e_total: e.total(),
+            energy: e.into(),
             max_force_n: relaxed.outcome.max_force,
             area_m2: s.area,
             volume_m3: s.volume,
@@ -359,7 +376,7 @@ impl Summary {
         let _ = write!(
             s,
             "energy {:.6e} J, max |F| {:.3e} N, A {:.2} um^2, V {:.2} um^3",
-            self.e_total,
+            self.energy.e_total,
             self.max_force_n,
             self.area_m2 * 1e12,
             self.volume_m3 * 1e18

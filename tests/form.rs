@@ -125,7 +125,7 @@ fn shortened_paper_dynamics_ends_in_the_paper_shape() {
             "{name}: paper {a:e}, dynamics {b:e}"
         );
     }
-    assert!((paper.e_total / dynamics.e_total - 1.0).abs() < 1e-4);
+    assert!((paper.energy.e_total / dynamics.energy.e_total - 1.0).abs() < 1e-4);
 }
 
 #[test]

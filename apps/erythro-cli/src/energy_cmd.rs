@@ -30,24 +30,9 @@ pub struct EnergyArgs {
 /// The numbers of `erythro energy --json`, SI units.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct EnergyReport {
-    /// Stretching energy (J).
-    #[serde(rename = "E_S")]
-    pub e_s: f64,
-    /// Bending energy (J).
-    #[serde(rename = "E_B")]
-    pub e_b: f64,
-    /// Global area energy (J).
-    #[serde(rename = "E_A")]
-    pub e_area: f64,
-    /// Local area energy (J).
-    #[serde(rename = "E_a")]
-    pub e_local: f64,
-    /// Volume energy (J).
-    #[serde(rename = "E_V")]
-    pub e_v: f64,
-    /// Total energy (J).
-    #[serde(rename = "E_total")]
-    pub e_total: f64,
+    /// Per-term and total energies, flattened into the JSON as `E_S` ... `E_total`.
+    #[serde(flatten)]
+    pub energy: erythro::form::EnergyTerms,
     /// Surface area (m^2).
     pub area_m2: f64,
     /// Enclosed volume (m^3).
@@ -107,12 +92,7 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let max_force = grad.iter().map(|g| g.norm()).fold(0.0, f64::max);
     let e = ev.energies;
     let report = EnergyReport {
-        e_s: e.e_s,
-        e_b: e.e_b,
-        e_area: e.e_area,
-        e_local: e.e_local,
-        e_v: e.e_v,
-        e_total: e.total(),
+        energy: e.into(),
         area_m2: mesh.area(),
         volume_m3: mesh.volume(),
         max_force_n: max_force,
@@ -145,7 +125,7 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         for (name, value) in e.named() {
             writeln!(stdout, "{name:<9} {value:.9e} J")?;
         }
-        writeln!(stdout, "E_total   {:.9e} J", report.e_total)?;
+        writeln!(stdout, "E_total   {:.9e} J", report.energy.e_total)?;
         writeln!(stdout, "area      {:.9e} m^2", report.area_m2)?;
         writeln!(stdout, "volume    {:.9e} m^3", report.volume_m3)?;
         writeln!(stdout, "max |F|   {:.9e} N", report.max_force_n)?;
