@@ -311,13 +311,7 @@ impl<P: Problem> Solver<P> for Dynamics {
     }
 
     fn init(&mut self, problem: &mut P, state: &mut State<P::Terms>) -> Result<(), IntegrateError> {
-        if !(self.mass > 0.0 && self.mass.is_finite()) {
-            return Err(IntegrateError::InvalidParameter {
-                name: "mass",
-                value: self.mass,
-                reason: "must be positive and finite (kg)",
-            });
-        }
+        crate::error::check_mass(self.mass)?;
         if !(self.damping >= 0.0 && self.damping.is_finite()) {
             return Err(IntegrateError::InvalidParameter {
                 name: "damping",

@@ -124,3 +124,16 @@ impl IntegrateError {
         }
     }
 }
+
+/// Checks a particle mass m (kg): it must be positive and finite.
+pub(crate) fn check_mass(mass: f64) -> Result<(), IntegrateError> {
+    if mass > 0.0 && mass.is_finite() {
+        Ok(())
+    } else {
+        Err(IntegrateError::InvalidParameter {
+            name: "mass",
+            value: mass,
+            reason: "must be positive and finite (kg)",
+        })
+    }
+}

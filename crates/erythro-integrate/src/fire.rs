@@ -178,13 +178,7 @@ impl<P: Problem> Solver<P> for Fire {
     }
 
     fn init(&mut self, problem: &mut P, state: &mut State<P::Terms>) -> Result<(), IntegrateError> {
-        if !(self.mass > 0.0 && self.mass.is_finite()) {
-            return Err(IntegrateError::InvalidParameter {
-                name: "mass",
-                value: self.mass,
-                reason: "must be positive and finite (kg)",
-            });
-        }
+        crate::error::check_mass(self.mass)?;
         if self.dt0 == 0.0 {
             self.dt0 = match self.dt {
                 TimeStep::Fixed(dt) if dt > 0.0 && dt.is_finite() => dt,

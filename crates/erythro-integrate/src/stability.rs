@@ -183,13 +183,7 @@ pub fn auto_dt<P: Problem>(
     mass: f64,
     safety: f64,
 ) -> Result<(f64, f64), IntegrateError> {
-    if !(mass > 0.0 && mass.is_finite()) {
-        return Err(IntegrateError::InvalidParameter {
-            name: "mass",
-            value: mass,
-            reason: "must be positive and finite (kg)",
-        });
-    }
+    crate::error::check_mass(mass)?;
     if !(safety > 0.0 && safety <= 1.0) {
         return Err(IntegrateError::InvalidParameter {
             name: "safety",
