@@ -106,6 +106,9 @@ impl Observer<TermEnergies> for Progress {
             self.bar.set_draw_target(ProgressDrawTarget::stderr());
             self.shown = true;
         }
+        if !self.shown {
+            return; // nothing is drawn yet: skip formatting the message every iteration
+        }
         if self.max_time.is_some() {
             self.bar.set_position((s.time * 1000.0) as u64);
             self.bar
