@@ -46,6 +46,8 @@ mod status;
 pub mod terms;
 
 pub use error::EnergyError;
+#[doc(hidden)]
+pub use kernel::force_baseline;
 pub use kernel::{DEGENERATE_SIN2, FOLD_TOLERANCE, Workspace};
 pub use model::{Model, PARALLEL_THRESHOLD, Parallelism};
 pub use moduli::Moduli;

@@ -1,7 +1,7 @@
 //! The membrane model: the enabled terms, evaluated together.
 
 use crate::error::EnergyError;
-use crate::kernel::{self, Coeffs, Prepared, Workspace};
+use crate::kernel::{self, Coeffs, GradMode, Prepared, Workspace};
 use crate::moduli::Moduli;
 use crate::reference::ReferenceState;
 use crate::status::{Evaluation, Status};
@@ -190,7 +190,7 @@ impl Model {
     /// The mesh edges `[a, b]` (a < b, topology order): the graph that the stretching and
     /// bending terms couple, for example to build a preconditioner.
     pub fn edges(&self) -> impl ExactSizeIterator<Item = [u32; 2]> + '_ {
-        self.prep.edges.iter().map(|e| [e.a, e.b])
+        self.prep.edges().iter().copied()
     }
 
     /// Number of vertices the model expects.
@@ -241,8 +241,8 @@ impl Model {
         grad: &mut [Vector3<f64>],
         ws: &mut Workspace,
     ) -> Evaluation {
-        grad.fill(Vector3::zeros());
-        self.energy_and_accumulate_gradient(x, grad, ws)
+        let g = Some((grad, GradMode::Overwrite));
+        kernel::evaluate(&self.prep, &self.coeffs, x, g, ws, self.parallel)
     }
 
     /// Energies, with the gradient dE/dx (J/m) added to `grad`.
@@ -252,9 +252,8 @@ impl Model {
         grad: &mut [Vector3<f64>],
         ws: &mut Workspace,
     ) -> Evaluation {
-        let mut ev = kernel::evaluate(&self.prep, &self.coeffs, x, Some(grad), ws, self.parallel);
-        ev.status = kernel::check_gradient(ev.status, grad);
-        ev
+        let g = Some((grad, GradMode::Accumulate));
+        kernel::evaluate(&self.prep, &self.coeffs, x, g, ws, self.parallel)
     }
 
     /// The gradient dE/dx (J/m) only; `grad` is overwritten.

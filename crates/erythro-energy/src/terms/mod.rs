@@ -4,7 +4,7 @@
 //! that wants only some of them); [`crate::Model`] evaluates all enabled terms in one fused
 //! pass instead, sharing the face normals and areas between them.
 
-use crate::kernel::{self, Coeffs, Prepared, Workspace};
+use crate::kernel::{self, Coeffs, GradMode, Prepared, Workspace};
 use crate::status::Status;
 use erythro_mesh::nalgebra::{Point3, Vector3};
 use std::sync::Arc;
@@ -72,8 +72,9 @@ impl TermCore {
         grad: &mut [Vector3<f64>],
         ws: &mut Workspace,
     ) -> (f64, Status) {
-        let ev = kernel::evaluate(&self.prep, &self.coeffs, x, Some(grad), ws, self.parallel);
-        (ev.energies.total(), kernel::check_gradient(ev.status, grad))
+        let g = Some((grad, GradMode::Accumulate));
+        let ev = kernel::evaluate(&self.prep, &self.coeffs, x, g, ws, self.parallel);
+        (ev.energies.total(), ev.status)
     }
 }
 
