@@ -11,10 +11,10 @@ use erythro_energy::{Model, Moduli, Parallelism, Status, force_baseline};
 use erythro_mesh::generate::uniform_sphere;
 use erythro_mesh::nalgebra::{Point3, Vector3};
 
-fn evaluate(
-    model: &Model,
-    x: &[Point3<f64>],
-) -> (Vec<(&'static str, f64)>, Status, Vec<Vector3<f64>>) {
+/// Per-term energies (J), status and gradient (J/m) of one evaluation.
+type Outcome = (Vec<(&'static str, f64)>, Status, Vec<Vector3<f64>>);
+
+fn evaluate(model: &Model, x: &[Point3<f64>]) -> Outcome {
     let mut ws = model.workspace();
     let mut g = vec![Vector3::new(1.0, -2.0, 3.0); x.len()];
     let ev = model.energy_and_gradient_into(x, &mut g, &mut ws);

@@ -89,7 +89,7 @@ pub(crate) struct Prepared {
     pub n_vertices: usize,
     n_faces: usize,
     n_edges: usize,
-    /// Per face slot: corners, side edges and neighbours.
+    /// Per face: corners, side edges and neighbours.
     faces: Vec<FaceTopo>,
     /// Reference face areas A_n0 (m^2) and their inverses; 0 for ghosts.
     a0: Vec<f64>,
@@ -105,55 +105,10 @@ pub(crate) struct Prepared {
     /// Share of s_e each adjacent face adds: 1/2 inside, 1 on the boundary.
     share: Vec<f64>,
     pub hinge_of_edge: Vec<u32>,
-    /// The mesh face in each (real) slot.
-    face_of_slot: Vec<u32>,
     pub reference: ReferenceState,
 }
 
-/// Faces that share a vertex are kept at least this many slots apart where possible.
-const SCHEDULE_WINDOW: usize = 8;
-
-/// How far ahead `schedule` looks for a face that fits.
-const SCHEDULE_LOOKAHEAD: usize = 64;
-
-/// A processing order of `faces` in which a face shares no vertex with the `window` faces
-/// before it wherever one of the next [`SCHEDULE_LOOKAHEAD`] faces allows it.
-///
-/// Pass 3 adds into the gradient of each corner; when consecutive faces share a corner,
-/// each addition waits for the previous store (store-to-load forwarding), which serialises
-/// the loop. The order stays close to the mesh's own, so the cache locality is kept.
-fn schedule(faces: &[[u32; 3]], window: usize) -> Vec<u32> {
-    let n_vertices = faces
-        .iter()
-        .flatten()
-        .map(|&v| v as usize + 1)
-        .max()
-        .unwrap_or(0);
-    // Slot after which each vertex is free again.
-    let mut free_at = vec![0usize; n_vertices];
-    let mut pending: std::collections::VecDeque<u32> = (0..faces.len() as u32).collect();
-    let mut order = Vec::with_capacity(faces.len());
-    while !pending.is_empty() {
-        let slot = order.len();
-        let pick = pending
-            .iter()
-            .take(SCHEDULE_LOOKAHEAD)
-            .position(|&f| {
-                faces[f as usize]
-                    .iter()
-                    .all(|&v| free_at[v as usize] <= slot)
-            })
-            .unwrap_or(0);
-        let f = pending.remove(pick).expect("pick is within pending");
-        for &v in &faces[f as usize] {
-            free_at[v as usize] = slot + window + 1;
-        }
-        order.push(f);
-    }
-    order
-}
-
-/// Connectivity of one face slot.
+/// Connectivity of one face.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct FaceTopo {
     /// Corners, CCW; ghosts are (0, 0, 0).
@@ -181,13 +136,6 @@ impl Prepared {
         let (nf_pad, ne_pad) = (padded(nf), padded(ne));
         let zero_slot = ne_pad as u32;
 
-        // Faces in a scatter-friendly order (see `schedule`); slot j holds face order[j].
-        let order = schedule(mesh.faces(), SCHEDULE_WINDOW);
-        let mut slot_of = vec![0u32; nf];
-        for (j, &f) in order.iter().enumerate() {
-            slot_of[f as usize] = j as u32;
-        }
-
         let mut edge_v = vec![[0u32; 2]; ne_pad];
         let mut edge_f = vec![[0u32; 2]; ne_pad];
         let mut l0 = vec![0.0; ne_pad];
@@ -196,12 +144,11 @@ impl Prepared {
         for (e, (&ab, &[f1, f2])) in topo.edges().iter().zip(topo.edge_faces()).enumerate() {
             edge_v[e] = ab;
             l0[e] = reference.edge_lengths()[e];
-            let s1 = slot_of[f1 as usize];
             if f2 == NO_FACE {
-                edge_f[e] = [s1, s1];
+                edge_f[e] = [f1, f1];
                 share[e] = 1.0;
             } else {
-                edge_f[e] = [s1, slot_of[f2 as usize]];
+                edge_f[e] = [f1, f2];
                 interior[e] = 1.0;
                 share[e] = 0.5;
             }
@@ -216,19 +163,17 @@ impl Prepared {
             .collect();
         let mut a0 = vec![0.0; nf_pad];
         let mut inv_a0 = vec![0.0; nf_pad];
-        for (j, &f) in order.iter().enumerate() {
-            let f = f as usize;
-            let es = topo.face_edges()[f];
-            faces[j] = FaceTopo {
-                v: mesh.faces()[f],
+        for (f, (&v, &es)) in mesh.faces().iter().zip(topo.face_edges()).enumerate() {
+            faces[f] = FaceTopo {
+                v,
                 e: es,
                 nb: es.map(|ei| {
-                    let [s1, s2] = edge_f[ei as usize];
-                    if s1 == j as u32 { s2 } else { s1 }
+                    let [f1, f2] = edge_f[ei as usize];
+                    if f1 == f as u32 { f2 } else { f1 }
                 }),
             };
-            a0[j] = reference.face_areas()[f];
-            inv_a0[j] = 1.0 / a0[j];
+            a0[f] = reference.face_areas()[f];
+            inv_a0[f] = 1.0 / a0[f];
         }
         let mut hinge_of_edge = vec![u32::MAX; ne];
         for (h, &e) in topo.hinge_edges().iter().enumerate() {
@@ -247,7 +192,6 @@ impl Prepared {
             interior,
             share,
             hinge_of_edge,
-            face_of_slot: order,
             reference,
         }
     }
@@ -890,7 +834,7 @@ pub(crate) fn evaluate(
 
     let status = if fs.degenerate != usize::MAX {
         Status::DegenerateFace {
-            face: prep.face_of_slot[fs.degenerate] as usize,
+            face: fs.degenerate,
         }
     } else if k.k_b > 0.0 && es.min_c <= -1.0 + FOLD_TOLERANCE {
         Status::FoldedHinge {
