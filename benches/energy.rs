@@ -1,7 +1,8 @@
 //! Criterion benchmarks of the membrane energy: energy plus forces at 642 to 40,962 nodes,
 //! serial and parallel, and each term alone. Bench ids carry the mesh size (nodes).
 //!
-//! Run with `cargo bench --bench energy`. The 774-node case is the oracle's Fibonacci sphere
+//! Run with `cargo bench --bench energy`. `serial` and `parallel` take the fastest passes
+//! the CPU has (AVX2 + FMA on most x86-64); `serial_portable` forces the portable ones. The 774-node case is the oracle's Fibonacci sphere
 //! (`../shared/reference/oracle/fib774`) and is skipped when that folder is absent.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -96,6 +97,13 @@ fn bench_total(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("energy_only_serial", n), &x, |b, x| {
             b.iter(|| model.energy(black_box(x), &mut ws))
         });
+        // The portable passes, as on a CPU without AVX2 and FMA.
+        let mut grad = vec![Vector3::zeros(); n];
+        erythro::energy::force_baseline(true);
+        g.bench_with_input(BenchmarkId::new("serial_portable", n), &x, |b, x| {
+            b.iter(|| model.energy_and_gradient_into(black_box(x), &mut grad, &mut ws))
+        });
+        erythro::energy::force_baseline(false);
     }
     g.finish();
 }
