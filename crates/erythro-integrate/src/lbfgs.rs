@@ -13,6 +13,7 @@
 //! `P^-1 y` of each pair is kept (one solve per accepted step), so the recursion itself needs
 //! no solve. `None` (the default, method `lbfgs`) gives plain L-BFGS.
 
+use crate::blas;
 use crate::error::IntegrateError;
 use crate::executor::Stop;
 use crate::perturb::rms_radius;
@@ -85,7 +86,6 @@ pub struct Lbfgs {
     len: usize,
     head: usize,
     d: Vec<f64>,
-    g_old: Vec<f64>,
     xt: Vec<Point3<f64>>,
     gt: Vec<Vector3<f64>>,
     scale: f64,
@@ -93,6 +93,8 @@ pub struct Lbfgs {
     precond: Option<LaplacianPreconditioner>,
     /// P^-1 y_i per pair (preconditioned runs).
     w: Vec<Vec<f64>>,
+    /// y_i . P^-1 y_i per pair (preconditioned runs).
+    yw: Vec<f64>,
     /// P^-1 g at the current point (preconditioned runs).
     pg: Vec<f64>,
     /// P^-1 g at the trial point being accepted.
@@ -129,6 +131,10 @@ impl Lbfgs {
     /// inverse Hessian is `gamma P^-1`, applied without a solve: P^-1 q = P^-1 g -
     /// sum a_i P^-1 y_i from the stored `pg` and `w` (one solve per accepted step instead).
     fn direction(&mut self, g: &[f64]) {
+        if self.precond.is_some() {
+            self.direction_preconditioned(g);
+            return;
+        }
         self.d.copy_from_slice(g);
         let m = self.s.len();
         for k in 0..self.len {
@@ -139,23 +145,7 @@ impl Lbfgs {
                 *d -= ai * y;
             }
         }
-        if self.precond.is_some() {
-            self.d.copy_from_slice(&self.pg);
-            for k in 0..self.len {
-                let i = (self.head + m - 1 - k) % m;
-                let ai = self.a[i];
-                for (d, w) in self.d.iter_mut().zip(&self.w[i]) {
-                    *d -= ai * w;
-                }
-            }
-            if self.len > 0 {
-                let i = (self.head + m - 1) % m;
-                let gamma = dot(&self.s[i], &self.y[i]) / dot(&self.y[i], &self.w[i]);
-                for d in &mut self.d {
-                    *d *= gamma;
-                }
-            }
-        } else if self.len > 0 {
+        if self.len > 0 {
             let i = (self.head + m - 1) % m;
             let gamma = dot(&self.s[i], &self.y[i]) / dot(&self.y[i], &self.y[i]);
             for d in &mut self.d {
@@ -168,6 +158,60 @@ impl Lbfgs {
             let c = self.a[i] - b;
             for (d, s) in self.d.iter_mut().zip(&self.s[i]) {
                 *d += c * s;
+            }
+        }
+        for d in &mut self.d {
+            *d = -*d;
+        }
+    }
+
+    /// The two-loop recursion with the initial inverse Hessian `gamma P^-1`, in fused
+    /// sweeps ([`crate::blas`]): each update of the running vector also forms the next dot
+    /// product. The first loop only needs the coefficients `a_i` (its vector is replaced
+    /// by `P^-1 g - sum a_i P^-1 y_i`), so its last update is skipped.
+    fn direction_preconditioned(&mut self, g: &[f64]) {
+        let (m, len) = (self.s.len(), self.len);
+        let newest = |k: usize| (self.head + m - 1 - k) % m;
+        if len == 0 {
+            for (d, pg) in self.d.iter_mut().zip(&self.pg) {
+                *d = -pg;
+            }
+            return;
+        }
+        self.d.copy_from_slice(g);
+        let mut t = blas::dot(&self.s[newest(0)], &self.d);
+        for k in 0..len {
+            let i = newest(k);
+            let ai = self.rho[i] * t;
+            self.a[i] = ai;
+            if k + 1 < len {
+                t = blas::axpy_scale_dot(&mut self.d, -ai, &self.y[i], 1.0, &self.s[newest(k + 1)]);
+            }
+        }
+        // r = gamma (P^-1 g - sum a_i P^-1 y_i), the last update fused with the scaling and
+        // the first dot product of the second loop.
+        let i0 = newest(0);
+        let gamma = 1.0 / (self.rho[i0] * self.yw[i0]);
+        self.d.copy_from_slice(&self.pg);
+        for k in 0..len - 1 {
+            let i = newest(k);
+            blas::axpy(&mut self.d, -self.a[i], &self.w[i]);
+        }
+        let last = newest(len - 1);
+        let mut t = blas::axpy_scale_dot(
+            &mut self.d,
+            -self.a[last],
+            &self.w[last],
+            gamma,
+            &self.y[last],
+        );
+        for k in (0..len).rev() {
+            let i = newest(k);
+            let c = self.a[i] - self.rho[i] * t;
+            if k > 0 {
+                t = blas::axpy_scale_dot(&mut self.d, c, &self.s[i], 1.0, &self.y[newest(k - 1)]);
+            } else {
+                blas::axpy(&mut self.d, c, &self.s[i]);
             }
         }
         for d in &mut self.d {
@@ -196,7 +240,7 @@ impl Lbfgs {
                 Pt {
                     a,
                     f: e.total,
-                    d: dot(vectors_as_flat(&self.gt), &self.d),
+                    d: dot_for(self.precond.is_some(), vectors_as_flat(&self.gt), &self.d),
                 }
             }
             _ => {
@@ -282,6 +326,12 @@ impl Lbfgs {
     }
 }
 
+/// The vectorised dot product for `plbfgs`, the running sum of plain `lbfgs` (whose runs
+/// stay bit for bit as they were).
+fn dot_for(fast: bool, a: &[f64], b: &[f64]) -> f64 {
+    if fast { blas::dot(a, b) } else { dot(a, b) }
+}
+
 /// Minimiser of the cubic through two line-search points, kept inside the middle 80 % of
 /// the bracket (bisection when the cubic is not usable).
 fn interpolate(lo: &Pt, hi: &Pt) -> f64 {
@@ -328,7 +378,6 @@ impl<P: Problem> Solver<P> for Lbfgs {
         self.rho = vec![0.0; p.memory];
         self.a = vec![0.0; p.memory];
         self.d = vec![0.0; n3];
-        self.g_old = vec![0.0; n3];
         let n = state.x.len();
         if self.precond.as_ref().is_none_or(|p| p.n() != n) {
             self.precond = match (p.preconditioner, problem.graph_edges()) {
@@ -348,6 +397,7 @@ impl<P: Problem> Solver<P> for Lbfgs {
         }
         if self.precond.is_some() {
             self.w = vec![vec![0.0; n3]; p.memory];
+            self.yw = vec![0.0; p.memory];
             self.pg = vec![0.0; n3];
             self.pg_new = vec![0.0; n3];
         }
@@ -388,11 +438,12 @@ impl<P: Problem> Solver<P> for Lbfgs {
         let mut tries = 0;
         let (q, energy) = loop {
             self.direction(vectors_as_flat(&state.grad));
-            let mut d0 = dot(vectors_as_flat(&state.grad), &self.d);
+            let fast = self.precond.is_some();
+            let mut d0 = dot_for(fast, vectors_as_flat(&state.grad), &self.d);
             if d0.is_nan() || d0 >= 0.0 {
                 self.reset();
                 self.direction(vectors_as_flat(&state.grad));
-                d0 = dot(vectors_as_flat(&state.grad), &self.d);
+                d0 = dot_for(fast, vectors_as_flat(&state.grad), &self.d);
             }
             let alpha = if self.len == 0 {
                 let dmax = self
@@ -418,27 +469,30 @@ impl<P: Problem> Solver<P> for Lbfgs {
         // Accept: s = a d, y = g_new - g_old.
         let m = self.s.len();
         let i = self.head;
-        self.g_old.copy_from_slice(vectors_as_flat(&state.grad));
-        for (s, d) in self.s[i].iter_mut().zip(&self.d) {
-            *s = q.a * d;
-        }
-        for ((y, gn), go) in self.y[i]
-            .iter_mut()
-            .zip(vectors_as_flat(&self.gt))
-            .zip(&self.g_old)
-        {
-            *y = gn - go;
-        }
-        if let Some(pre) = &mut self.precond {
-            self.pg_new.copy_from_slice(vectors_as_flat(&self.gt));
+        let g_old = vectors_as_flat(&state.grad);
+        let g_new = vectors_as_flat(&self.gt);
+        let (sy, ss, yy) = if let Some(pre) = &mut self.precond {
+            let (sy, ss, yy) =
+                blas::pair(&mut self.s[i], &mut self.y[i], q.a, &self.d, g_old, g_new);
+            self.pg_new.copy_from_slice(g_new);
             pre.solve(&mut self.pg_new);
             for ((w, a), b) in self.w[i].iter_mut().zip(&self.pg_new).zip(&self.pg) {
                 *w = a - b;
             }
             std::mem::swap(&mut self.pg, &mut self.pg_new);
-        }
-        let sy = dot(&self.s[i], &self.y[i]);
-        if sy > 1e-12 * dot(&self.s[i], &self.s[i]).sqrt() * dot(&self.y[i], &self.y[i]).sqrt() {
+            self.yw[i] = blas::dot(&self.y[i], &self.w[i]);
+            (sy, ss, yy)
+        } else {
+            for (s, d) in self.s[i].iter_mut().zip(&self.d) {
+                *s = q.a * d;
+            }
+            for ((y, gn), go) in self.y[i].iter_mut().zip(g_new).zip(g_old) {
+                *y = gn - go;
+            }
+            let (s, y) = (&self.s[i], &self.y[i]);
+            (dot(s, y), dot(s, s), dot(y, y))
+        };
+        if sy > 1e-12 * ss.sqrt() * yy.sqrt() {
             self.rho[i] = 1.0 / sy;
             self.head = (self.head + 1) % m;
             self.len = (self.len + 1).min(m);

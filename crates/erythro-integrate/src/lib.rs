@@ -48,6 +48,7 @@
 //! # Ok::<(), erythro_integrate::IntegrateError>(())
 //! ```
 
+mod blas;
 pub mod dynamics;
 pub mod error;
 pub mod executor;

@@ -1,0 +1,142 @@
+//! Splits a minimiser's wall time into energy evaluations and the method's own work, from
+//! the 774-node oracle sphere (or any `nodes.txt` / `faces.txt` directory) to 1e-6 of the
+//! initial max |F|, single-threaded, as the `integrate` bench runs it.
+//!
+//! `cargo run --release -p erythro-integrate --example overhead -- <dir> [methods] [repeats]`
+
+use erythro_energy::{Model, Moduli, Parallelism};
+use erythro_integrate::nalgebra::{Point3, Vector3};
+use erythro_integrate::{
+    Energy, EvalFailure, Executor, ForceTolerance, Method, MethodSettings, ModelProblem,
+    Perturbation, Problem, SaddleCheck, StopCriteria,
+};
+use erythro_mesh::{TriMesh, measure};
+use std::time::{Duration, Instant};
+
+fn read_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
+        .collect()
+}
+
+/// A problem that adds up the time spent in its evaluations.
+struct Timed<P> {
+    inner: P,
+    spent: Duration,
+}
+
+impl<P: Problem> Problem for Timed<P> {
+    type Terms = P::Terms;
+    fn n_vertices(&self) -> usize {
+        self.inner.n_vertices()
+    }
+    fn gradient_into(
+        &mut self,
+        x: &[Point3<f64>],
+        g: &mut [Vector3<f64>],
+    ) -> Result<(), EvalFailure> {
+        let t = Instant::now();
+        let r = self.inner.gradient_into(x, g);
+        self.spent += t.elapsed();
+        r
+    }
+    fn energy_and_gradient_into(
+        &mut self,
+        x: &[Point3<f64>],
+        g: &mut [Vector3<f64>],
+    ) -> Result<Energy<P::Terms>, EvalFailure> {
+        let t = Instant::now();
+        let r = self.inner.energy_and_gradient_into(x, g);
+        self.spent += t.elapsed();
+        r
+    }
+    fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<P::Terms>, EvalFailure> {
+        let t = Instant::now();
+        let r = self.inner.energy(x);
+        self.spent += t.elapsed();
+        r
+    }
+    fn length_scale(&self) -> Option<f64> {
+        self.inner.length_scale()
+    }
+    fn graph_edges(&self) -> Option<&[[u32; 2]]> {
+        self.inner.graph_edges()
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let dir = std::path::Path::new(
+        args.get(1)
+            .expect("usage: overhead <dir> [methods] [repeats]"),
+    );
+    let methods: Vec<Method> = match args.get(2) {
+        Some(s) => s.split(',').map(|m| m.parse().unwrap()).collect(),
+        None => vec![Method::Plbfgs, Method::Lbfgs, Method::Fire],
+    };
+    let repeats: usize = args.get(3).map_or(5, |s| s.parse().unwrap());
+    let x: Vec<Point3<f64>> = read_rows(&dir.join("nodes.txt"))
+        .into_iter()
+        .map(|r| Point3::new(r[0], r[1], r[2]))
+        .collect();
+    let f: Vec<[u32; 3]> = read_rows(&dir.join("faces.txt"))
+        .into_iter()
+        .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
+        .collect();
+    let mesh = TriMesh::new(x, f).expect("valid mesh");
+    let model = Model::new(&mesh, Moduli::paper())
+        .expect("model")
+        .with_parallelism(Parallelism::Serial);
+    println!(
+        "method | steps | grad evals | wall (ms) | in evals (ms) | per eval (us) | own per step (us) | E (J) | D (um) | h_max (um) | h_centre (um)"
+    );
+    for method in methods {
+        let settings = MethodSettings::paper();
+        let mut best = None::<(f64, f64)>;
+        let mut last = None;
+        for _ in 0..repeats {
+            let mut problem = Timed {
+                inner: ModelProblem::new(&model),
+                spent: Duration::ZERO,
+            };
+            let t = Instant::now();
+            let out = Executor::new(&mut problem, method.solver(&settings))
+                .with_criteria(
+                    StopCriteria::default()
+                        .with_max_force(ForceTolerance::Relative(1e-6))
+                        .with_max_steps(3_000_000),
+                )
+                .with_perturbation(Some(Perturbation::default()))
+                .with_saddle_check(Some(SaddleCheck::default()))
+                .run(mesh.positions())
+                .expect("run");
+            let wall = t.elapsed().as_secs_f64();
+            let spent = problem.spent.as_secs_f64();
+            if best.is_none_or(|(w, _)| wall < w) {
+                best = Some((wall, spent));
+            }
+            last = Some(out);
+        }
+        let (wall, spent) = best.unwrap();
+        let out = last.unwrap();
+        let s = measure(&mesh.with_positions(out.state.x.clone()).unwrap()).unwrap();
+        let evals = out.n_gradient_evals + out.n_energy_evals;
+        println!(
+            "{method} | {} | {} (+{} energy) | {:.1} | {:.1} | {:.1} | {:.1} | {:.7e} | {:.3} | {:.3} | {:.3}",
+            out.state.iter,
+            out.n_gradient_evals,
+            out.n_energy_evals,
+            wall * 1e3,
+            spent * 1e3,
+            spent / evals as f64 * 1e6,
+            (wall - spent) / out.state.iter as f64 * 1e6,
+            out.energy.total,
+            s.diameter * 1e6,
+            s.thickness_max * 1e6,
+            s.thickness_centre * 1e6,
+        );
+    }
+}
