@@ -33,66 +33,20 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     reduce(acc) + tail
 }
 
-/// `d <- beta (d + alpha x)`, then returns `z . d` (the new `d`), in one sweep.
-pub(crate) fn axpy_scale_dot(d: &mut [f64], alpha: f64, x: &[f64], beta: f64, z: &[f64]) -> f64 {
+/// `(s.y, s.s, y.y)` of the L-BFGS pair `s = a d`, `y = g1 - g0`, without storing it.
+pub(crate) fn pair_stats(a: f64, d: &[f64], g0: &[f64], g1: &[f64]) -> (f64, f64, f64) {
     let n = d.len();
-    assert!(x.len() == n && z.len() == n);
-    let mut acc = [0.0; LANES];
-    let split = n - n % LANES;
-    let (dh, dt) = d.split_at_mut(split);
-    for ((dc, xc), zc) in dh
-        .chunks_exact_mut(LANES)
-        .zip(x.chunks_exact(LANES))
-        .zip(z.chunks_exact(LANES))
-    {
-        for k in 0..LANES {
-            let v = beta * (dc[k] + alpha * xc[k]);
-            dc[k] = v;
-            acc[k] += zc[k] * v;
-        }
-    }
-    let mut tail = 0.0;
-    for ((dv, xv), zv) in dt.iter_mut().zip(&x[split..]).zip(&z[split..]) {
-        let v = beta * (*dv + alpha * xv);
-        *dv = v;
-        tail += zv * v;
-    }
-    reduce(acc) + tail
-}
-
-/// `d <- d + alpha x`.
-pub(crate) fn axpy(d: &mut [f64], alpha: f64, x: &[f64]) {
-    for (d, x) in d.iter_mut().zip(x) {
-        *d += alpha * x;
-    }
-}
-
-/// The new L-BFGS pair from a step `a d` and the gradients before (`g0`) and after (`g1`):
-/// writes `s = a d` and `y = g1 - g0` and returns `(s.y, s.s, y.y)`, in one sweep.
-pub(crate) fn pair(
-    s: &mut [f64],
-    y: &mut [f64],
-    a: f64,
-    d: &[f64],
-    g0: &[f64],
-    g1: &[f64],
-) -> (f64, f64, f64) {
-    let n = s.len();
-    assert!(y.len() == n && d.len() == n && g0.len() == n && g1.len() == n);
+    assert!(g0.len() == n && g1.len() == n);
     let (mut sy, mut ss, mut yy) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
     let split = n - n % LANES;
-    for ((((sc, yc), dc), g0c), g1c) in s[..split]
-        .chunks_exact_mut(LANES)
-        .zip(y[..split].chunks_exact_mut(LANES))
-        .zip(d.chunks_exact(LANES))
+    for ((dc, g0c), g1c) in d[..split]
+        .chunks_exact(LANES)
         .zip(g0.chunks_exact(LANES))
         .zip(g1.chunks_exact(LANES))
     {
         for k in 0..LANES {
             let sv = a * dc[k];
             let yv = g1c[k] - g0c[k];
-            sc[k] = sv;
-            yc[k] = yv;
             sy[k] += sv * yv;
             ss[k] += sv * sv;
             yy[k] += yv * yv;
@@ -102,13 +56,81 @@ pub(crate) fn pair(
     for j in split..n {
         let sv = a * d[j];
         let yv = g1[j] - g0[j];
-        s[j] = sv;
-        y[j] = yv;
         sy_t += sv * yv;
         ss_t += sv * sv;
         yy_t += yv * yv;
     }
     (reduce(sy) + sy_t, reduce(ss) + ss_t, reduce(yy) + yy_t)
+}
+
+/// Lanes of the single-precision partial sums (four 4-lane accumulators).
+const LANES32: usize = 16;
+
+fn reduce32(acc: [f32; LANES32]) -> f32 {
+    acc.iter().sum()
+}
+
+/// `a . b` in single precision.
+pub(crate) fn dot32(a: &[f32], b: &[f32]) -> f32 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f32; LANES32];
+    let (ca, cb) = (a.chunks_exact(LANES32), b.chunks_exact(LANES32));
+    let tail: f32 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(a, b)| a * b)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..LANES32 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    reduce32(acc) + tail
+}
+
+/// `d <- d + alpha x`, then returns `z . d` (the new `d`), in one sweep, in single
+/// precision.
+pub(crate) fn axpy_dot32(d: &mut [f32], alpha: f32, x: &[f32], z: &[f32]) -> f32 {
+    let n = d.len();
+    assert!(x.len() == n && z.len() == n);
+    let mut acc = [0.0f32; LANES32];
+    let split = n - n % LANES32;
+    let (dh, dt) = d.split_at_mut(split);
+    for ((dc, xc), zc) in dh
+        .chunks_exact_mut(LANES32)
+        .zip(x.chunks_exact(LANES32))
+        .zip(z.chunks_exact(LANES32))
+    {
+        // Fixed-size arrays, the update stored before the products are summed: this is
+        // the shape LLVM turns into packed instructions without lane shuffles.
+        let dc: &mut [f32; LANES32] = dc.try_into().expect("a full chunk");
+        let xc: &[f32; LANES32] = xc.try_into().expect("a full chunk");
+        let zc: &[f32; LANES32] = zc.try_into().expect("a full chunk");
+        let mut v = [0.0f32; LANES32];
+        for k in 0..LANES32 {
+            v[k] = dc[k] + alpha * xc[k];
+        }
+        *dc = v;
+        for k in 0..LANES32 {
+            acc[k] += zc[k] * v[k];
+        }
+    }
+    let mut tail = 0.0;
+    for ((dv, xv), zv) in dt.iter_mut().zip(&x[split..]).zip(&z[split..]) {
+        let v = *dv + alpha * xv;
+        *dv = v;
+        tail += zv * v;
+    }
+    reduce32(acc) + tail
+}
+
+/// `d <- d + alpha x` in single precision.
+pub(crate) fn axpy32(d: &mut [f32], alpha: f32, x: &[f32]) {
+    for (d, x) in d.iter_mut().zip(x) {
+        *d += alpha * x;
+    }
 }
 
 #[cfg(test)]
@@ -123,29 +145,29 @@ mod tests {
 
     #[test]
     fn the_kernels_agree_with_plain_loops() {
-        for n in [0, 3, 8, 13, 2322] {
+        for n in [0, 3, 8, 13, 17, 2322] {
             let (a, b, c) = (v(n, 1), v(n, 2), v(n, 3));
-            let plain: f64 = a.iter().zip(&b).map(|(a, b)| a * b).sum();
-            assert!((dot(&a, &b) - plain).abs() <= 1e-12 * plain.abs().max(1.0));
-            let mut d = a.clone();
-            let r = axpy_scale_dot(&mut d, 0.5, &b, -2.0, &c);
-            let want: Vec<f64> = a
-                .iter()
-                .zip(&b)
-                .map(|(a, b)| -2.0 * (a + 0.5 * b))
-                .collect();
-            assert_eq!(d, want);
-            let rw: f64 = want.iter().zip(&c).map(|(a, b)| a * b).sum();
-            assert!((r - rw).abs() <= 1e-12 * rw.abs().max(1.0));
-            let (mut s, mut y) = (vec![0.0; n], vec![0.0; n]);
-            let (sy, ss, yy) = pair(&mut s, &mut y, 0.25, &a, &b, &c);
-            let sw: Vec<f64> = a.iter().map(|a| 0.25 * a).collect();
-            let yw: Vec<f64> = c.iter().zip(&b).map(|(c, b)| c - b).collect();
-            assert_eq!((&s, &y), (&sw, &yw));
             let d2 = |p: &[f64], q: &[f64]| p.iter().zip(q).map(|(a, b)| a * b).sum::<f64>();
-            for (got, want) in [(sy, d2(&sw, &yw)), (ss, d2(&sw, &sw)), (yy, d2(&yw, &yw))] {
-                assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0));
-            }
+            let close =
+                |got: f64, want: f64, tol: f64| (got - want).abs() <= tol * want.abs().max(1.0);
+            assert!(close(dot(&a, &b), d2(&a, &b), 1e-12));
+            let s: Vec<f64> = a.iter().map(|a| 0.25 * a).collect();
+            let y: Vec<f64> = c.iter().zip(&b).map(|(c, b)| c - b).collect();
+            let (sy, ss, yy) = pair_stats(0.25, &a, &b, &c);
+            assert!(close(sy, d2(&s, &y), 1e-12));
+            assert!(close(ss, d2(&s, &s), 1e-12));
+            assert!(close(yy, d2(&y, &y), 1e-12));
+            let f = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+            let (af, bf, cf) = (f(&a), f(&b), f(&c));
+            assert!(close(dot32(&af, &bf) as f64, d2(&a, &b), 1e-6));
+            let mut d = af.clone();
+            let r = axpy_dot32(&mut d, 0.5, &bf, &cf);
+            let want: Vec<f64> = a.iter().zip(&b).map(|(a, b)| a + 0.5 * b).collect();
+            assert_eq!(d, f(&want));
+            assert!(close(r as f64, d2(&want, &c), 1e-6));
+            let mut d = af.clone();
+            axpy32(&mut d, 0.5, &bf);
+            assert_eq!(d, f(&want));
         }
     }
 }

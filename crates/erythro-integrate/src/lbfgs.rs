@@ -91,11 +91,33 @@ pub struct Lbfgs {
     scale: f64,
     stalled: bool,
     precond: Option<LaplacianPreconditioner>,
-    /// P^-1 y_i per pair (preconditioned runs).
-    w: Vec<Vec<f64>>,
-    /// y_i . P^-1 y_i per pair (preconditioned runs).
+    /// The pair memory of preconditioned runs.
+    scaled: Scaled,
+}
+
+/// The pair memory of the preconditioned method: s_i, y_i and w_i = P^-1 y_i normalised
+/// (s_i / |s_i|, y_i / |y_i|, w_i / |y_i|) and stored in single precision, which halves
+/// the memory traffic and doubles the lanes of the recursion's sweeps. The scale factors
+/// and the coefficients stay in double precision; the recursion is invariant to the
+/// scaling (see `Lbfgs::direction_preconditioned`). Rounding the direction to about 1e-7
+/// changes neither the line search nor the convergence test, which use the double-precision
+/// positions and gradients.
+#[derive(Debug, Clone, Default)]
+struct Scaled {
+    s: Vec<Vec<f32>>,
+    y: Vec<Vec<f32>>,
+    w: Vec<Vec<f32>>,
+    /// 1 / (s_i . y_i) of the normalised pair.
+    rho: Vec<f64>,
+    /// |s_i| / |y_i|.
+    tau: Vec<f64>,
+    /// y_i . w_i of the normalised pair.
     yw: Vec<f64>,
-    /// P^-1 g at the current point (preconditioned runs).
+    /// Coefficients of the first loop.
+    a: Vec<f64>,
+    /// The recursion's running vector (scaled by 1 / |g|).
+    q: Vec<f32>,
+    /// P^-1 g at the current point.
     pg: Vec<f64>,
     /// P^-1 g at the trial point being accepted.
     pg_new: Vec<f64>,
@@ -165,57 +187,63 @@ impl Lbfgs {
         }
     }
 
-    /// The two-loop recursion with the initial inverse Hessian `gamma P^-1`, in fused
-    /// sweeps ([`crate::blas`]): each update of the running vector also forms the next dot
-    /// product. The first loop only needs the coefficients `a_i` (its vector is replaced
-    /// by `P^-1 g - sum a_i P^-1 y_i`), so its last update is skipped.
+    /// The two-loop recursion with the initial inverse Hessian `gamma P^-1`, on the
+    /// normalised single-precision pairs of [`Scaled`], in fused sweeps ([`crate::blas`]):
+    /// each update of the running vector also forms the next dot product.
+    ///
+    /// With s = sigma s^, y = eta y^, w = eta w^, q = |g| q^ the first loop is
+    /// a^_i = rho^_i s^_i.q^, q^ -= a^_i y^_i (rho^ = 1 / s^.y^); only the a^_i are kept,
+    /// because P^-1 q = |g| (P^-1 g / |g| - sum a^_i w^_i) comes from the stored vectors.
+    /// With gamma = tau s^.y^ / y^.w^ (tau = sigma / eta) and r = gamma |g| r^, the second
+    /// loop is r^ += (a^_i tau_i / gamma - rho^_i y^_i.r^) s^_i, and d = -gamma |g| r^.
     fn direction_preconditioned(&mut self, g: &[f64]) {
-        let (m, len) = (self.s.len(), self.len);
-        let newest = |k: usize| (self.head + m - 1 - k) % m;
-        if len == 0 {
-            for (d, pg) in self.d.iter_mut().zip(&self.pg) {
+        let (m, len) = (self.scaled.s.len(), self.len);
+        let head = self.head;
+        let newest = |k: usize| (head + m - 1 - k) % m;
+        let sc = &mut self.scaled;
+        let gn = blas::dot(g, g).sqrt();
+        if len == 0 || !(gn > 0.0 && gn.is_finite()) {
+            for (d, pg) in self.d.iter_mut().zip(&sc.pg) {
                 *d = -pg;
             }
             return;
         }
-        self.d.copy_from_slice(g);
-        let mut t = blas::dot(&self.s[newest(0)], &self.d);
+        let inv = 1.0 / gn;
+        for (q, g) in sc.q.iter_mut().zip(g) {
+            *q = (g * inv) as f32;
+        }
+        let mut t = blas::dot32(&sc.s[newest(0)], &sc.q);
         for k in 0..len {
             let i = newest(k);
-            let ai = self.rho[i] * t;
-            self.a[i] = ai;
+            let ai = sc.rho[i] * t as f64;
+            sc.a[i] = ai;
             if k + 1 < len {
-                t = blas::axpy_scale_dot(&mut self.d, -ai, &self.y[i], 1.0, &self.s[newest(k + 1)]);
+                t = blas::axpy_dot32(&mut sc.q, -ai as f32, &sc.y[i], &sc.s[newest(k + 1)]);
             }
         }
-        // r = gamma (P^-1 g - sum a_i P^-1 y_i), the last update fused with the scaling and
-        // the first dot product of the second loop.
         let i0 = newest(0);
-        let gamma = 1.0 / (self.rho[i0] * self.yw[i0]);
-        self.d.copy_from_slice(&self.pg);
+        let gamma = sc.tau[i0] / (sc.rho[i0] * sc.yw[i0]);
+        for (q, p) in sc.q.iter_mut().zip(&sc.pg) {
+            *q = (p * inv) as f32;
+        }
         for k in 0..len - 1 {
             let i = newest(k);
-            blas::axpy(&mut self.d, -self.a[i], &self.w[i]);
+            blas::axpy32(&mut sc.q, -sc.a[i] as f32, &sc.w[i]);
         }
         let last = newest(len - 1);
-        let mut t = blas::axpy_scale_dot(
-            &mut self.d,
-            -self.a[last],
-            &self.w[last],
-            gamma,
-            &self.y[last],
-        );
+        let mut t = blas::axpy_dot32(&mut sc.q, -sc.a[last] as f32, &sc.w[last], &sc.y[last]);
         for k in (0..len).rev() {
             let i = newest(k);
-            let c = self.a[i] - self.rho[i] * t;
+            let c = (sc.a[i] * sc.tau[i] / gamma - sc.rho[i] * t as f64) as f32;
             if k > 0 {
-                t = blas::axpy_scale_dot(&mut self.d, c, &self.s[i], 1.0, &self.y[newest(k - 1)]);
+                t = blas::axpy_dot32(&mut sc.q, c, &sc.s[i], &sc.y[newest(k - 1)]);
             } else {
-                blas::axpy(&mut self.d, c, &self.s[i]);
+                blas::axpy32(&mut sc.q, c, &sc.s[i]);
             }
         }
-        for d in &mut self.d {
-            *d = -*d;
+        let f = -gamma * gn;
+        for (d, q) in self.d.iter_mut().zip(&sc.q) {
+            *d = f * *q as f64;
         }
     }
 
@@ -396,10 +424,21 @@ impl<P: Problem> Solver<P> for Lbfgs {
             };
         }
         if self.precond.is_some() {
-            self.w = vec![vec![0.0; n3]; p.memory];
-            self.yw = vec![0.0; p.memory];
-            self.pg = vec![0.0; n3];
-            self.pg_new = vec![0.0; n3];
+            let m = p.memory;
+            self.s = Vec::new();
+            self.y = Vec::new();
+            self.scaled = Scaled {
+                s: vec![vec![0.0; n3]; m],
+                y: vec![vec![0.0; n3]; m],
+                w: vec![vec![0.0; n3]; m],
+                rho: vec![0.0; m],
+                tau: vec![0.0; m],
+                yw: vec![0.0; m],
+                a: vec![0.0; m],
+                q: vec![0.0; n3],
+                pg: vec![0.0; n3],
+                pg_new: vec![0.0; n3],
+            };
         }
         self.xt = state.x.clone();
         self.gt = vec![Vector3::zeros(); state.x.len()];
@@ -414,8 +453,8 @@ impl<P: Problem> Solver<P> for Lbfgs {
         }
         state.mass = None;
         if let Some(pre) = &mut self.precond {
-            self.pg.copy_from_slice(vectors_as_flat(&state.grad));
-            pre.solve(&mut self.pg);
+            self.scaled.pg.copy_from_slice(vectors_as_flat(&state.grad));
+            pre.solve(&mut self.scaled.pg);
         }
         Ok(())
     }
@@ -467,22 +506,44 @@ impl<P: Problem> Solver<P> for Lbfgs {
             self.reset();
         };
         // Accept: s = a d, y = g_new - g_old.
-        let m = self.s.len();
-        let i = self.head;
         let g_old = vectors_as_flat(&state.grad);
         let g_new = vectors_as_flat(&self.gt);
-        let (sy, ss, yy) = if let Some(pre) = &mut self.precond {
-            let (sy, ss, yy) =
-                blas::pair(&mut self.s[i], &mut self.y[i], q.a, &self.d, g_old, g_new);
-            self.pg_new.copy_from_slice(g_new);
-            pre.solve(&mut self.pg_new);
-            for ((w, a), b) in self.w[i].iter_mut().zip(&self.pg_new).zip(&self.pg) {
-                *w = a - b;
+        if let Some(pre) = &mut self.precond {
+            let sc = &mut self.scaled;
+            let m = sc.s.len();
+            let (sy, ss, yy) = blas::pair_stats(q.a, &self.d, g_old, g_new);
+            sc.pg_new.copy_from_slice(g_new);
+            pre.solve(&mut sc.pg_new);
+            let (sigma, eta) = (ss.sqrt(), yy.sqrt());
+            if sy > 1e-12 * sigma * eta {
+                let i = self.head;
+                let (fs, fy) = (q.a / sigma, 1.0 / eta);
+                for (s, d) in sc.s[i].iter_mut().zip(&self.d) {
+                    *s = (fs * d) as f32;
+                }
+                let mut yw = 0.0;
+                for ((((y, w), (g1, g0)), pn), p0) in sc.y[i]
+                    .iter_mut()
+                    .zip(sc.w[i].iter_mut())
+                    .zip(g_new.iter().zip(g_old))
+                    .zip(&sc.pg_new)
+                    .zip(&sc.pg)
+                {
+                    let (yv, wv) = (fy * (g1 - g0), fy * (pn - p0));
+                    *y = yv as f32;
+                    *w = wv as f32;
+                    yw += yv * wv;
+                }
+                sc.rho[i] = sigma * eta / sy;
+                sc.tau[i] = sigma / eta;
+                sc.yw[i] = yw;
+                self.head = (self.head + 1) % m;
+                self.len = (self.len + 1).min(m);
             }
-            std::mem::swap(&mut self.pg, &mut self.pg_new);
-            self.yw[i] = blas::dot(&self.y[i], &self.w[i]);
-            (sy, ss, yy)
+            std::mem::swap(&mut sc.pg, &mut sc.pg_new);
         } else {
+            let m = self.s.len();
+            let i = self.head;
             for (s, d) in self.s[i].iter_mut().zip(&self.d) {
                 *s = q.a * d;
             }
@@ -490,12 +551,12 @@ impl<P: Problem> Solver<P> for Lbfgs {
                 *y = gn - go;
             }
             let (s, y) = (&self.s[i], &self.y[i]);
-            (dot(s, y), dot(s, s), dot(y, y))
-        };
-        if sy > 1e-12 * ss.sqrt() * yy.sqrt() {
-            self.rho[i] = 1.0 / sy;
-            self.head = (self.head + 1) % m;
-            self.len = (self.len + 1).min(m);
+            let sy = dot(s, y);
+            if sy > 1e-12 * dot(s, s).sqrt() * dot(y, y).sqrt() {
+                self.rho[i] = 1.0 / sy;
+                self.head = (self.head + 1) % m;
+                self.len = (self.len + 1).min(m);
+            }
         }
         std::mem::swap(&mut state.x, &mut self.xt);
         std::mem::swap(&mut state.grad, &mut self.gt);
