@@ -2,10 +2,12 @@
 //! the 774-node oracle sphere (or any `nodes.txt` / `faces.txt` directory) to 1e-6 of the
 //! initial max |F|, single-threaded, as the `integrate` bench runs it.
 //!
-//! `cargo run --release -p erythro-integrate --example overhead -- <dir> [methods] [repeats]`
+//! `cargo run --release -p erythro-integrate --example overhead -- <dir> [methods] [repeats]
+//! [plbfgs_memory] [plbfgs_shift] [perturbation_seed]`
 
 use erythro_energy::{Model, Moduli, Parallelism};
 use erythro_integrate::nalgebra::{Point3, Vector3};
+use erythro_integrate::stability::curvature;
 use erythro_integrate::{
     Energy, EvalFailure, Executor, ForceTolerance, Method, MethodSettings, ModelProblem,
     Perturbation, Problem, SaddleCheck, StopCriteria,
@@ -94,7 +96,13 @@ fn main() {
         "method | steps | grad evals | wall (ms) | in evals (ms) | per eval (us) | own per step (us) | E (J) | D (um) | h_max (um) | h_centre (um)"
     );
     for method in methods {
-        let settings = MethodSettings::paper();
+        let mut settings = MethodSettings::paper();
+        if let Some(m) = args.get(4) {
+            settings.plbfgs.memory = m.parse().unwrap();
+        }
+        if let Some(c) = args.get(5) {
+            settings.plbfgs.preconditioner = Some(c.parse().unwrap());
+        }
         let mut best = None::<(f64, f64)>;
         let mut last = None;
         for _ in 0..repeats {
@@ -109,7 +117,12 @@ fn main() {
                         .with_max_force(ForceTolerance::Relative(1e-6))
                         .with_max_steps(3_000_000),
                 )
-                .with_perturbation(Some(Perturbation::default()))
+                .with_perturbation(Some(Perturbation {
+                    seed: args
+                        .get(6)
+                        .map_or(Perturbation::default().seed, |s| s.parse().unwrap()),
+                    ..Perturbation::default()
+                }))
                 .with_saddle_check(Some(SaddleCheck::default()))
                 .run(mesh.positions())
                 .expect("run");
@@ -122,6 +135,21 @@ fn main() {
         }
         let (wall, spent) = best.unwrap();
         let out = last.unwrap();
+        // The final saddle probe alone, at the end state.
+        let mut problem = Timed {
+            inner: ModelProblem::new(&model),
+            spent: Duration::ZERO,
+        };
+        let t = Instant::now();
+        let c = curvature(&mut problem, &out.state.x, &SaddleCheck::default().lanczos).unwrap();
+        let probe = t.elapsed().as_secs_f64();
+        println!(
+            "  saddle probe: {:.2} ms, of which {:.2} ms in {} evaluations (lambda_min {:.3e} N/m)",
+            probe * 1e3,
+            problem.spent.as_secs_f64() * 1e3,
+            2 * c.n_products,
+            c.lambda_min
+        );
         let s = measure(&mesh.with_positions(out.state.x.clone()).unwrap()).unwrap();
         let evals = out.n_gradient_evals + out.n_energy_evals;
         println!(

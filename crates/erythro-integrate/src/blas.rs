@@ -33,6 +33,47 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     reduce(acc) + tail
 }
 
+/// `d <- d + alpha x`, then returns `z . d` (the new `d`), in one sweep.
+pub(crate) fn axpy_dot(d: &mut [f64], alpha: f64, x: &[f64], z: &[f64]) -> f64 {
+    let n = d.len();
+    assert!(x.len() == n && z.len() == n);
+    let mut acc = [0.0; LANES];
+    let split = n - n % LANES;
+    let (dh, dt) = d.split_at_mut(split);
+    for ((dc, xc), zc) in dh
+        .chunks_exact_mut(LANES)
+        .zip(x.chunks_exact(LANES))
+        .zip(z.chunks_exact(LANES))
+    {
+        // Fixed-size arrays, the update stored before the products are summed: this is
+        // the shape LLVM turns into packed instructions without lane shuffles.
+        let dc: &mut [f64; LANES] = dc.try_into().expect("a full chunk");
+        let xc: &[f64; LANES] = xc.try_into().expect("a full chunk");
+        let zc: &[f64; LANES] = zc.try_into().expect("a full chunk");
+        let mut v = [0.0; LANES];
+        for k in 0..LANES {
+            v[k] = dc[k] + alpha * xc[k];
+        }
+        *dc = v;
+        for k in 0..LANES {
+            acc[k] += zc[k] * v[k];
+        }
+    }
+    let mut tail = 0.0;
+    for ((dv, xv), zv) in dt.iter_mut().zip(&x[split..]).zip(&z[split..]) {
+        *dv += alpha * xv;
+        tail += zv * *dv;
+    }
+    reduce(acc) + tail
+}
+
+/// `d <- d + alpha x`.
+pub(crate) fn axpy(d: &mut [f64], alpha: f64, x: &[f64]) {
+    for (d, x) in d.iter_mut().zip(x) {
+        *d += alpha * x;
+    }
+}
+
 /// `(s.y, s.s, y.y)` of the L-BFGS pair `s = a d`, `y = g1 - g0`, without storing it.
 pub(crate) fn pair_stats(a: f64, d: &[f64], g0: &[f64], g1: &[f64]) -> (f64, f64, f64) {
     let n = d.len();
@@ -126,6 +167,62 @@ pub(crate) fn axpy_dot32(d: &mut [f32], alpha: f32, x: &[f32], z: &[f32]) -> f32
     reduce32(acc) + tail
 }
 
+/// `q <- q + alpha y` and `r <- r + alpha w`, then returns `z . q` (the new `q`), in one
+/// sweep, in single precision (the first loop of the preconditioned two-loop recursion
+/// with its `P^-1 q` update).
+pub(crate) fn axpy2_dot32(
+    q: &mut [f32],
+    r: &mut [f32],
+    alpha: f32,
+    y: &[f32],
+    w: &[f32],
+    z: &[f32],
+) -> f32 {
+    let n = q.len();
+    assert!(r.len() == n && y.len() == n && w.len() == n && z.len() == n);
+    let mut acc = [0.0f32; LANES32];
+    let split = n - n % LANES32;
+    let (qh, qt) = q.split_at_mut(split);
+    let (rh, rt) = r.split_at_mut(split);
+    for ((((qc, rc), yc), wc), zc) in qh
+        .chunks_exact_mut(LANES32)
+        .zip(rh.chunks_exact_mut(LANES32))
+        .zip(y.chunks_exact(LANES32))
+        .zip(w.chunks_exact(LANES32))
+        .zip(z.chunks_exact(LANES32))
+    {
+        let qc: &mut [f32; LANES32] = qc.try_into().expect("a full chunk");
+        let rc: &mut [f32; LANES32] = rc.try_into().expect("a full chunk");
+        let yc: &[f32; LANES32] = yc.try_into().expect("a full chunk");
+        let wc: &[f32; LANES32] = wc.try_into().expect("a full chunk");
+        let zc: &[f32; LANES32] = zc.try_into().expect("a full chunk");
+        let mut v = [0.0f32; LANES32];
+        let mut u = [0.0f32; LANES32];
+        for k in 0..LANES32 {
+            v[k] = qc[k] + alpha * yc[k];
+            u[k] = rc[k] + alpha * wc[k];
+        }
+        *qc = v;
+        *rc = u;
+        for k in 0..LANES32 {
+            acc[k] += zc[k] * v[k];
+        }
+    }
+    let mut tail = 0.0;
+    for ((((qv, rv), yv), wv), zv) in qt
+        .iter_mut()
+        .zip(rt.iter_mut())
+        .zip(&y[split..])
+        .zip(&w[split..])
+        .zip(&z[split..])
+    {
+        *qv += alpha * yv;
+        *rv += alpha * wv;
+        tail += zv * *qv;
+    }
+    reduce32(acc) + tail
+}
+
 /// `d <- d + alpha x` in single precision.
 pub(crate) fn axpy32(d: &mut [f32], alpha: f32, x: &[f32]) {
     for (d, x) in d.iter_mut().zip(x) {
@@ -151,6 +248,14 @@ mod tests {
             let close =
                 |got: f64, want: f64, tol: f64| (got - want).abs() <= tol * want.abs().max(1.0);
             assert!(close(dot(&a, &b), d2(&a, &b), 1e-12));
+            let mut d = a.clone();
+            let r = axpy_dot(&mut d, 0.5, &b, &c);
+            let want: Vec<f64> = a.iter().zip(&b).map(|(a, b)| a + 0.5 * b).collect();
+            assert_eq!(d, want);
+            assert!(close(r, d2(&want, &c), 1e-12));
+            let mut d = a.clone();
+            axpy(&mut d, 0.5, &b);
+            assert_eq!(d, want);
             let s: Vec<f64> = a.iter().map(|a| 0.25 * a).collect();
             let y: Vec<f64> = c.iter().zip(&b).map(|(c, b)| c - b).collect();
             let (sy, ss, yy) = pair_stats(0.25, &a, &b, &c);
@@ -168,6 +273,11 @@ mod tests {
             let mut d = af.clone();
             axpy32(&mut d, 0.5, &bf);
             assert_eq!(d, f(&want));
+            let (mut q, mut r) = (af.clone(), bf.clone());
+            let t = axpy2_dot32(&mut q, &mut r, 0.5, &bf, &cf, &cf);
+            let want_r: Vec<f64> = b.iter().zip(&c).map(|(b, c)| b + 0.5 * c).collect();
+            assert_eq!((&q, &r), (&f(&want), &f(&want_r)));
+            assert!(close(t as f64, d2(&want, &c), 1e-6));
         }
     }
 }

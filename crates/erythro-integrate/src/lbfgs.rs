@@ -46,6 +46,11 @@ pub struct LbfgsParams {
     /// [`LbfgsParams::preconditioned`] (method `plbfgs`). Problems without a graph run plain
     /// L-BFGS.
     pub preconditioner: Option<f64>,
+    /// Drop tolerance of the preconditioner's Cholesky factor (dimensionless, see
+    /// [`LaplacianPreconditioner::truncated`]): entries below `drop sqrt(L_ii L_kk)` are
+    /// dropped. Default `0.01` (2.5 times fewer entries at 774 nodes for about 4 % more
+    /// iterations); 0 keeps the exact factor. Unused without a preconditioner.
+    pub preconditioner_drop: f64,
 }
 
 impl Default for LbfgsParams {
@@ -58,6 +63,7 @@ impl Default for LbfgsParams {
             initial_step: 1e-3,
             noise: 1e-13,
             preconditioner: None,
+            preconditioner_drop: 0.01,
         }
     }
 }
@@ -115,8 +121,10 @@ struct Scaled {
     yw: Vec<f64>,
     /// Coefficients of the first loop.
     a: Vec<f64>,
-    /// The recursion's running vector (scaled by 1 / |g|).
+    /// The first loop's running vector q^ (scaled by 1 / |g|).
     q: Vec<f32>,
+    /// r^: P^-1 q^, then the second loop's running vector.
+    r: Vec<f32>,
     /// P^-1 g at the current point.
     pg: Vec<f64>,
     /// P^-1 g at the trial point being accepted.
@@ -209,40 +217,46 @@ impl Lbfgs {
             return;
         }
         let inv = 1.0 / gn;
-        for (q, g) in sc.q.iter_mut().zip(g) {
+        for ((q, r), (g, p)) in
+            sc.q.iter_mut()
+                .zip(sc.r.iter_mut())
+                .zip(g.iter().zip(&sc.pg))
+        {
             *q = (g * inv) as f32;
+            *r = (p * inv) as f32;
         }
+        // First loop, with r^ = P^-1 g / |g| - sum a^_i w^_i updated in the same sweeps.
         let mut t = blas::dot32(&sc.s[newest(0)], &sc.q);
         for k in 0..len {
             let i = newest(k);
             let ai = sc.rho[i] * t as f64;
             sc.a[i] = ai;
             if k + 1 < len {
-                t = blas::axpy_dot32(&mut sc.q, -ai as f32, &sc.y[i], &sc.s[newest(k + 1)]);
+                t = blas::axpy2_dot32(
+                    &mut sc.q,
+                    &mut sc.r,
+                    -ai as f32,
+                    &sc.y[i],
+                    &sc.w[i],
+                    &sc.s[newest(k + 1)],
+                );
             }
         }
         let i0 = newest(0);
         let gamma = sc.tau[i0] / (sc.rho[i0] * sc.yw[i0]);
-        for (q, p) in sc.q.iter_mut().zip(&sc.pg) {
-            *q = (p * inv) as f32;
-        }
-        for k in 0..len - 1 {
-            let i = newest(k);
-            blas::axpy32(&mut sc.q, -sc.a[i] as f32, &sc.w[i]);
-        }
         let last = newest(len - 1);
-        let mut t = blas::axpy_dot32(&mut sc.q, -sc.a[last] as f32, &sc.w[last], &sc.y[last]);
+        let mut t = blas::axpy_dot32(&mut sc.r, -sc.a[last] as f32, &sc.w[last], &sc.y[last]);
         for k in (0..len).rev() {
             let i = newest(k);
             let c = (sc.a[i] * sc.tau[i] / gamma - sc.rho[i] * t as f64) as f32;
             if k > 0 {
-                t = blas::axpy_dot32(&mut sc.q, c, &sc.s[i], &sc.y[newest(k - 1)]);
+                t = blas::axpy_dot32(&mut sc.r, c, &sc.s[i], &sc.y[newest(k - 1)]);
             } else {
-                blas::axpy32(&mut sc.q, c, &sc.s[i]);
+                blas::axpy32(&mut sc.r, c, &sc.s[i]);
             }
         }
         let f = -gamma * gn;
-        for (d, q) in self.d.iter_mut().zip(&sc.q) {
+        for (d, q) in self.d.iter_mut().zip(&sc.r) {
             *d = f * *q as f64;
         }
     }
@@ -410,12 +424,14 @@ impl<P: Problem> Solver<P> for Lbfgs {
         if self.precond.as_ref().is_none_or(|p| p.n() != n) {
             self.precond = match (p.preconditioner, problem.graph_edges()) {
                 (Some(shift), Some(edges)) => {
-                    let pre = LaplacianPreconditioner::new(n, edges, shift);
+                    let pre =
+                        LaplacianPreconditioner::truncated(n, edges, shift, p.preconditioner_drop);
                     if pre.is_none() {
                         return Err(IntegrateError::InvalidParameter {
-                            name: "lbfgs preconditioner shift",
+                            name: "lbfgs preconditioner shift / drop",
                             value: shift,
-                            reason: "must be positive and finite, with edges between existing nodes",
+                            reason: "the shift must be positive and finite, the drop tolerance \
+                                     non-negative and finite, with edges between existing nodes",
                         });
                     }
                     pre
@@ -436,6 +452,7 @@ impl<P: Problem> Solver<P> for Lbfgs {
                 yw: vec![0.0; m],
                 a: vec![0.0; m],
                 q: vec![0.0; n3],
+                r: vec![0.0; n3],
                 pg: vec![0.0; n3],
                 pg_new: vec![0.0; n3],
             };

@@ -1,5 +1,5 @@
 //! A graph-Laplacian preconditioner for L-BFGS: P = L + c I over the mesh edges, factored
-//! once by a sparse Cholesky in minimum-degree order.
+//! once by a sparse Cholesky in nested-dissection order, optionally thinned.
 //!
 //! The membrane's stiffness is local (stretching and local area couple neighbouring nodes),
 //! so its Hessian is spectrally close to a multiple of the graph Laplacian L plus the soft
@@ -8,11 +8,12 @@
 //! conditioning; `docs/model.md` ("Minimisers") has the measured evaluation counts.
 //!
 //! The same scalar matrix acts on the x, y and z coordinates, so one factorisation serves
-//! all three. The elimination order is a minimum-degree order on the explicit elimination
-//! graph (George and Liu 1989, "The evolution of the minimum degree ordering algorithm",
-//! SIAM Review 31), which on a closed surface mesh of 774 nodes keeps the factor at about
-//! 3 times the Laplacian's non-zeros (the reverse Cuthill-McKee envelope used before held 11
-//! times). A solve costs about 2 x 3 multiply-adds per factor entry and allocates nothing.
+//! all three. The elimination order is a nested dissection by level-structure separators
+//! (rings, on a closed surface): 20,550 factor entries at 774 nodes against 34,445 in the
+//! reverse Cuthill-McKee envelope used before (a minimum-degree order gave 18,082 but took
+//! 3.5 ms to compute against 0.2 ms). [`LaplacianPreconditioner::truncated`] drops the
+//! factor's small entries, which cuts the cost of a solve, about 2 x 3 multiply-adds per
+//! entry, with little loss. A solve allocates nothing.
 
 /// P = L + c I, factored: L the unweighted graph Laplacian of the edges (degree on the
 /// diagonal, -1 per edge), c the dimensionless shift that makes P positive definite (the
@@ -183,10 +184,24 @@ fn symbolic(adj: &[Vec<u32>], perm: &[u32], pos: &[u32]) -> Vec<Vec<u32>> {
 
 impl LaplacianPreconditioner {
     /// Builds and factors P = L + `shift` I over `n` nodes and `edges` (pairs of node
-    /// indices). `None` when an edge names a node out of range or `shift` is not positive
-    /// and finite.
+    /// indices), exactly. `None` when an edge names a node out of range or `shift` is not
+    /// positive and finite.
     pub fn new(n: usize, edges: &[[u32; 2]], shift: f64) -> Option<Self> {
-        if !(shift > 0.0 && shift.is_finite()) || edges.iter().flatten().any(|&v| v as usize >= n) {
+        Self::truncated(n, edges, shift, 0.0)
+    }
+
+    /// As [`LaplacianPreconditioner::new`], then drops the factor's entries L[i][k] with
+    /// |L[i][k]| < `drop` sqrt(L[i][i] L[k][k]) (dimensionless `drop` >= 0; 0 keeps the exact
+    /// factor). The thinned factor L~ still defines a symmetric positive definite
+    /// P~ = L~ L~^T, close to P because the entries of P^-1 decay with graph distance. At 774
+    /// nodes `drop = 0.01` keeps 8,241 of the 20,550 entries (a solve 2.5 times cheaper)
+    /// for a few per cent more L-BFGS iterations (`docs/model.md`, "Minimisers"). `None`
+    /// also when `drop` is negative or not finite.
+    pub fn truncated(n: usize, edges: &[[u32; 2]], shift: f64, drop: f64) -> Option<Self> {
+        if !(shift > 0.0 && shift.is_finite())
+            || !(drop >= 0.0 && drop.is_finite())
+            || edges.iter().flatten().any(|&v| v as usize >= n)
+        {
             return None;
         }
         // Off-diagonal entries -1 per edge (repeated edges add up) and the degrees.
@@ -219,7 +234,7 @@ impl LaplacianPreconditioner {
         }
         let structure = symbolic(&adj, &perm, &pos);
         let mut start = vec![0usize; n + 1];
-        let mut row = Vec::new();
+        let mut row: Vec<u32> = Vec::new();
         for (k, col) in structure.iter().enumerate() {
             row.extend_from_slice(col);
             start[k + 1] = row.len();
@@ -267,6 +282,31 @@ impl LaplacianPreconditioner {
             for (&i, l) in rows.iter().zip(vals) {
                 *l = x[i as usize] / d;
                 x[i as usize] = 0.0;
+            }
+        }
+        // Truncation: a lower-triangular factor with a positive diagonal, however thinned,
+        // still gives a symmetric positive definite L~ L~^T.
+        if drop > 0.0 {
+            let (mut kept_row, mut kept_val) = (Vec::new(), Vec::new());
+            let mut kept_start = vec![0usize; n + 1];
+            for k in 0..n {
+                let (rows, vals) = (&row[start[k]..start[k + 1]], &val[start[k]..start[k + 1]]);
+                for (&i, &l) in rows.iter().zip(vals) {
+                    if l.abs() >= drop / (inv_diag[k] * inv_diag[i as usize]).sqrt() {
+                        kept_row.push(i);
+                        kept_val.push(l);
+                    }
+                }
+                kept_start[k + 1] = kept_row.len();
+            }
+            (row, val, start) = (kept_row, kept_val, kept_start);
+            for r in &mut row_cols {
+                r.clear();
+            }
+            for j in 0..n {
+                for &i in &row[start[j]..start[j + 1]] {
+                    row_cols[i as usize].push(j as u32);
+                }
             }
         }
         // The same factor by rows, for a forward substitution that gathers.
@@ -412,6 +452,53 @@ mod tests {
         }
         assert!(LaplacianPreconditioner::new(n, &edges, 0.0).is_none());
         assert!(LaplacianPreconditioner::new(3, &edges, 0.1).is_none());
+    }
+
+    #[test]
+    fn a_truncated_factor_is_sparser_and_still_close() {
+        let (n, edges) = grid(20);
+        let shift = 0.1;
+        let exact = LaplacianPreconditioner::new(n, &edges, shift).unwrap();
+        let mut thin = LaplacianPreconditioner::truncated(n, &edges, shift, 0.01).unwrap();
+        assert!(thin.factor_size() < exact.factor_size());
+        // P~^-1 P x stays close to x, and P~^-1 is positive definite along it.
+        let x: Vec<f64> = (0..3 * n)
+            .map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0)
+            .collect();
+        let mut b = apply(n, &edges, shift, &x);
+        let bx: f64 = b.iter().zip(&x).map(|(a, b)| a * b).sum();
+        let pb = b.clone();
+        thin.solve(&mut b);
+        let rel = b
+            .iter()
+            .zip(&x)
+            .map(|(u, v)| (u - v).powi(2))
+            .sum::<f64>()
+            .sqrt()
+            / x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(rel < 0.2, "{rel}");
+        assert!(bx > 0.0 && b.iter().zip(&pb).map(|(a, b)| a * b).sum::<f64>() > 0.0);
+        assert!(LaplacianPreconditioner::truncated(n, &edges, shift, -1.0).is_none());
+    }
+
+    /// A triangulated m x m grid (one diagonal per square).
+    fn grid(m: u32) -> (usize, Vec<[u32; 2]>) {
+        let id = |i: u32, j: u32| i * m + j;
+        let mut edges = Vec::new();
+        for i in 0..m {
+            for j in 0..m {
+                if i + 1 < m {
+                    edges.push([id(i, j), id(i + 1, j)]);
+                }
+                if j + 1 < m {
+                    edges.push([id(i, j), id(i, j + 1)]);
+                }
+                if i + 1 < m && j + 1 < m {
+                    edges.push([id(i, j), id(i + 1, j + 1)]);
+                }
+            }
+        }
+        ((m * m) as usize, edges)
     }
 
     #[test]

@@ -98,16 +98,42 @@ pub fn curvature<P: Problem>(
         let a = dot(vectors_as_flat(&w), vectors_as_flat(&v));
         alpha.push(a);
         q.push(v.clone());
-        // Full re-orthogonalisation (twice) against every Lanczos vector so far.
-        for _ in 0..2 {
-            for qi in &q {
-                let c = dot(vectors_as_flat(&w), vectors_as_flat(qi));
-                for (wi, qv) in w.iter_mut().zip(qi) {
-                    *wi -= qv * c;
-                }
+        // Full re-orthogonalisation against every Lanczos vector so far, by modified
+        // Gram-Schmidt in fused, vectorised sweeps (each update of w also forms the next
+        // product), repeated when a sweep removed most of w (the criterion of Daniel,
+        // Gragg, Kaufman and Stewart 1976, Math. Comp. 30): unconditionally repeated, these
+        // 60^2 / 2 products and updates per sweep cost as much as the probe's 120 gradient
+        // evaluations.
+        // The three-term recurrence first, so that the criterion sees only what the
+        // re-orthogonalisation removes.
+        for (wi, vi) in w.iter_mut().zip(&v) {
+            *wi -= vi * a;
+        }
+        if let (Some(&bp), Some(qp)) = (beta.last(), j.checked_sub(1).map(|p| &q[p])) {
+            for (wi, qv) in w.iter_mut().zip(qp) {
+                *wi -= qv * bp;
             }
         }
-        let b = dot(vectors_as_flat(&w), vectors_as_flat(&w)).sqrt();
+        let mut norm = dot(vectors_as_flat(&w), vectors_as_flat(&w)).sqrt();
+        let mut b;
+        let mut sweeps = 0;
+        loop {
+            let wf = vectors_as_flat_mut(&mut w);
+            let mut c = crate::blas::dot(wf, vectors_as_flat(&q[0]));
+            for i in 0..q.len() {
+                let qi = vectors_as_flat(&q[i]);
+                match q.get(i + 1) {
+                    Some(next) => c = crate::blas::axpy_dot(wf, -c, qi, vectors_as_flat(next)),
+                    None => crate::blas::axpy(wf, -c, qi),
+                }
+            }
+            b = dot(vectors_as_flat(&w), vectors_as_flat(&w)).sqrt();
+            sweeps += 1;
+            if b > 0.7071 * norm || sweeps == 3 {
+                break;
+            }
+            norm = b;
+        }
         if j + 1 == k || b <= 1e-12 * a.abs().max(f64::MIN_POSITIVE) {
             break;
         }
