@@ -3,7 +3,7 @@
 //! initial max |F|, single-threaded, as the `integrate` bench runs it.
 //!
 //! `cargo run --release -p erythro-integrate --example overhead -- <dir> [methods] [repeats]
-//! [plbfgs_memory] [plbfgs_shift] [perturbation_seed]`
+//! [plbfgs_memory] [plbfgs_shift] [perturbation_seed] [plbfgs_drop]`
 
 use erythro_energy::{Model, Moduli, Parallelism};
 use erythro_integrate::nalgebra::{Point3, Vector3};
@@ -102,6 +102,9 @@ fn main() {
         }
         if let Some(c) = args.get(5) {
             settings.plbfgs.preconditioner = Some(c.parse().unwrap());
+        }
+        if let Some(t) = args.get(7) {
+            settings.plbfgs.preconditioner_drop = t.parse().unwrap();
         }
         let mut best = None::<(f64, f64)>;
         let mut last = None;

@@ -282,7 +282,7 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
         let mut last_good = start.clone();
         self.observe(&mut state, true)?;
         let stop = loop {
-            let (fmax, _) = state.force_stats();
+            let fmax = state.max_force();
             let mut stop = self.check(&mut state, fmax, f0, &mut last_energy)?;
             if stop.is_none() {
                 stop = self.solver.terminate(&state);
@@ -402,7 +402,7 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
             if e_ref > 0.0 && ke > self.blow_up * e_ref {
                 return Err(self.unstable(state, Instability::EnergyBlowUp { ratio: ke / e_ref }));
             }
-            let (fmax, _) = state.force_stats();
+            let fmax = state.max_force();
             let limit = self.blow_up.powi(3) * f0;
             if f0 > 0.0 && fmax > limit {
                 return Err(self.unstable(state, Instability::ForceBlowUp { ratio: fmax / f0 }));

@@ -222,7 +222,8 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(a, b)| a * b).sum()
 }
 
-/// `true` when every entry is finite.
+/// `true` when every entry is finite (without an early exit, so that it vectorises: the
+/// driver checks every state).
 pub(crate) fn all_finite(a: &[f64]) -> bool {
-    a.iter().all(|v| v.is_finite())
+    a.iter().fold(true, |ok, v| ok & v.is_finite())
 }

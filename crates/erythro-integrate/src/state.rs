@@ -49,6 +49,16 @@ impl<T: Copy> State<T> {
         force_stats(&self.grad)
     }
 
+    /// Largest node force max_i |F_i| (N), the first value of [`State::force_stats`] bit for
+    /// bit (the square root is monotonic, so it is taken once, of the largest |F_i|^2).
+    pub fn max_force(&self) -> f64 {
+        self.grad
+            .iter()
+            .map(|g| g.norm_squared())
+            .fold(0.0, f64::max)
+            .sqrt()
+    }
+
     /// Kinetic energy 1/2 m sum |v_i|^2 (J); 0 without a mass.
     pub fn kinetic_energy(&self) -> f64 {
         match self.mass {
