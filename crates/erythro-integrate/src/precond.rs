@@ -190,18 +190,16 @@ impl LaplacianPreconditioner {
         Self::truncated(n, edges, shift, 0.0)
     }
 
-    /// As [`LaplacianPreconditioner::new`], then drops the factor's entries L[i][k] with
-    /// |L[i][k]| < `drop` sqrt(L[i][i] L[k][k]) (dimensionless `drop` >= 0; 0 keeps the exact
+    /// As [`LaplacianPreconditioner::new`], then drops the factor's entries `L_ik` with
+    /// `|L_ik| < drop sqrt(L_ii L_kk)` (dimensionless `drop` >= 0; 0 keeps the exact
     /// factor). The thinned factor L~ still defines a symmetric positive definite
     /// P~ = L~ L~^T, close to P because the entries of P^-1 decay with graph distance. At 774
     /// nodes `drop = 0.01` keeps 8,241 of the 20,550 entries (a solve 2.5 times cheaper)
     /// for a few per cent more L-BFGS iterations (`docs/model.md`, "Minimisers"). `None`
     /// also when `drop` is negative or not finite.
     pub fn truncated(n: usize, edges: &[[u32; 2]], shift: f64, drop: f64) -> Option<Self> {
-        if !(shift > 0.0 && shift.is_finite())
-            || !(drop >= 0.0 && drop.is_finite())
-            || edges.iter().flatten().any(|&v| v as usize >= n)
-        {
+        let valid = shift > 0.0 && shift.is_finite() && drop >= 0.0 && drop.is_finite();
+        if !valid || edges.iter().flatten().any(|&v| v as usize >= n) {
             return None;
         }
         // Off-diagonal entries -1 per edge (repeated edges add up) and the degrees.
@@ -419,8 +417,8 @@ fn gather(b: [f64; 3], idx: &[u32], l: &[f64], z: &[[f64; 3]]) -> [f64; 3] {
 mod tests {
     use super::*;
 
-    /// P x for the shifted Laplacian of `edges`.
-    fn apply(n: usize, edges: &[[u32; 2]], shift: f64, x: &[f64]) -> Vec<f64> {
+    /// P x for the shifted Laplacian of `edges` over `_n` nodes.
+    fn apply(_n: usize, edges: &[[u32; 2]], shift: f64, x: &[f64]) -> Vec<f64> {
         let mut b: Vec<f64> = x.iter().map(|x| shift * x).collect();
         for &[a, c] in edges {
             let (a, c) = (a as usize, c as usize);
@@ -430,7 +428,6 @@ mod tests {
                 b[3 * c + k] -= d;
             }
         }
-        let _ = n;
         b
     }
 
@@ -503,32 +500,11 @@ mod tests {
 
     #[test]
     fn a_triangulated_grid_factors_sparsely_and_solves() {
-        // A 20 x 20 grid with one diagonal per square (a planar triangulation).
-        let m = 20u32;
-        let id = |i: u32, j: u32| i * m + j;
-        let mut edges = Vec::new();
-        for i in 0..m {
-            for j in 0..m {
-                if i + 1 < m {
-                    edges.push([id(i, j), id(i + 1, j)]);
-                }
-                if j + 1 < m {
-                    edges.push([id(i, j), id(i, j + 1)]);
-                }
-                if i + 1 < m && j + 1 < m {
-                    edges.push([id(i, j), id(i + 1, j + 1)]);
-                }
-            }
-        }
-        let n = (m * m) as usize;
+        let (n, edges) = grid(20);
         let shift = 0.1;
         let mut p = LaplacianPreconditioner::new(n, &edges, shift).unwrap();
-        // Minimum degree keeps the factor well below the band's n * m entries.
-        assert!(
-            p.factor_size() < 6 * (n + edges.len()),
-            "{}",
-            p.factor_size()
-        );
+        // Nested dissection keeps the factor (6,377 entries) below the n * 20 of a band.
+        assert!(p.factor_size() < n * 20, "{}", p.factor_size());
         let x: Vec<f64> = (0..3 * n)
             .map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0)
             .collect();

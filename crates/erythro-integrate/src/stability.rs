@@ -129,7 +129,7 @@ pub fn curvature<P: Problem>(
             }
             b = dot(vectors_as_flat(&w), vectors_as_flat(&w)).sqrt();
             sweeps += 1;
-            if b > 0.7071 * norm || sweeps == 3 {
+            if b > std::f64::consts::FRAC_1_SQRT_2 * norm || sweeps == 3 {
                 break;
             }
             norm = b;
