@@ -11,7 +11,10 @@
 //! two-loop recursion is `gamma P^-1`, P the
 //! shifted graph Laplacian of the mesh ([`crate::precond`]), with `gamma = s.y / y.P^-1 y`;
 //! `P^-1 y` of each pair is kept (one solve per accepted step), so the recursion itself needs
-//! no solve. `None` (the default, method `lbfgs`) gives plain L-BFGS.
+//! no solve. Its pairs are stored normalised in single precision and swept in fused,
+//! vectorised passes (`blas.rs`), which halves the memory traffic that bounds the
+//! recursion. `None` (the default, method `lbfgs`) gives plain L-BFGS, in double precision
+//! with a running-sum dot product, bit for bit as before these changes.
 
 use crate::blas;
 use crate::error::IntegrateError;
@@ -69,8 +72,9 @@ impl Default for LbfgsParams {
 }
 
 impl LbfgsParams {
-    /// The parameters of `plbfgs`: the graph-Laplacian preconditioner with shift 0.1 and
-    /// memory 30 (the fastest of the measured combinations, `docs/model.md`).
+    /// The parameters of `plbfgs`: the graph-Laplacian preconditioner with shift 0.1, its
+    /// factor thinned at drop tolerance 0.01, and memory 30 (the fastest of the measured
+    /// combinations, `docs/model.md`, "Minimisers").
     pub fn preconditioned() -> Self {
         Self {
             memory: 30,
