@@ -11,8 +11,12 @@
 //! two-loop recursion is `gamma P^-1`, P the
 //! shifted graph Laplacian of the mesh ([`crate::precond`]), with `gamma = s.y / y.P^-1 y`;
 //! `P^-1 y` of each pair is kept (one solve per accepted step), so the recursion itself needs
-//! no solve. `None` (the default, method `lbfgs`) gives plain L-BFGS.
+//! no solve. Its pairs are stored normalised in single precision and swept in fused,
+//! vectorised passes (`blas.rs`), which halves the memory traffic that bounds the
+//! recursion. `None` (the default, method `lbfgs`) gives plain L-BFGS, in double precision
+//! with a running-sum dot product, bit for bit as before these changes.
 
+use crate::blas;
 use crate::error::IntegrateError;
 use crate::executor::Stop;
 use crate::perturb::rms_radius;
@@ -45,6 +49,11 @@ pub struct LbfgsParams {
     /// [`LbfgsParams::preconditioned`] (method `plbfgs`). Problems without a graph run plain
     /// L-BFGS.
     pub preconditioner: Option<f64>,
+    /// Drop tolerance of the preconditioner's Cholesky factor (dimensionless, see
+    /// [`LaplacianPreconditioner::truncated`]): entries below `drop sqrt(L_ii L_kk)` are
+    /// dropped. Default `0.01` (2.5 times fewer entries at 774 nodes for about 4 % more
+    /// iterations); 0 keeps the exact factor. Unused without a preconditioner.
+    pub preconditioner_drop: f64,
 }
 
 impl Default for LbfgsParams {
@@ -57,13 +66,15 @@ impl Default for LbfgsParams {
             initial_step: 1e-3,
             noise: 1e-13,
             preconditioner: None,
+            preconditioner_drop: 0.01,
         }
     }
 }
 
 impl LbfgsParams {
-    /// The parameters of `plbfgs`: the graph-Laplacian preconditioner with shift 0.1 and
-    /// memory 30 (the fastest of the measured combinations, `docs/model.md`).
+    /// The parameters of `plbfgs`: the graph-Laplacian preconditioner with shift 0.1, its
+    /// factor thinned at drop tolerance 0.01, and memory 30 (the fastest of the measured
+    /// combinations, `docs/model.md`, "Minimisers").
     pub fn preconditioned() -> Self {
         Self {
             memory: 30,
@@ -85,15 +96,40 @@ pub struct Lbfgs {
     len: usize,
     head: usize,
     d: Vec<f64>,
-    g_old: Vec<f64>,
     xt: Vec<Point3<f64>>,
     gt: Vec<Vector3<f64>>,
     scale: f64,
     stalled: bool,
     precond: Option<LaplacianPreconditioner>,
-    /// P^-1 y_i per pair (preconditioned runs).
-    w: Vec<Vec<f64>>,
-    /// P^-1 g at the current point (preconditioned runs).
+    /// The pair memory of preconditioned runs.
+    scaled: Scaled,
+}
+
+/// The pair memory of the preconditioned method: s_i, y_i and w_i = P^-1 y_i normalised
+/// (s_i / |s_i|, y_i / |y_i|, w_i / |y_i|) and stored in single precision, which halves
+/// the memory traffic and doubles the lanes of the recursion's sweeps. The scale factors
+/// and the coefficients stay in double precision; the recursion is invariant to the
+/// scaling (see `Lbfgs::direction_preconditioned`). Rounding the direction to about 1e-7
+/// changes neither the line search nor the convergence test, which use the double-precision
+/// positions and gradients.
+#[derive(Debug, Clone, Default)]
+struct Scaled {
+    s: Vec<Vec<f32>>,
+    y: Vec<Vec<f32>>,
+    w: Vec<Vec<f32>>,
+    /// 1 / (s_i . y_i) of the normalised pair.
+    rho: Vec<f64>,
+    /// |s_i| / |y_i|.
+    tau: Vec<f64>,
+    /// y_i . w_i of the normalised pair.
+    yw: Vec<f64>,
+    /// Coefficients of the first loop.
+    a: Vec<f64>,
+    /// The first loop's running vector q^ (scaled by 1 / |g|).
+    q: Vec<f32>,
+    /// r^: P^-1 q^, then the second loop's running vector.
+    r: Vec<f32>,
+    /// P^-1 g at the current point.
     pg: Vec<f64>,
     /// P^-1 g at the trial point being accepted.
     pg_new: Vec<f64>,
@@ -129,6 +165,10 @@ impl Lbfgs {
     /// inverse Hessian is `gamma P^-1`, applied without a solve: P^-1 q = P^-1 g -
     /// sum a_i P^-1 y_i from the stored `pg` and `w` (one solve per accepted step instead).
     fn direction(&mut self, g: &[f64]) {
+        if self.precond.is_some() {
+            self.direction_preconditioned(g);
+            return;
+        }
         self.d.copy_from_slice(g);
         let m = self.s.len();
         for k in 0..self.len {
@@ -139,23 +179,7 @@ impl Lbfgs {
                 *d -= ai * y;
             }
         }
-        if self.precond.is_some() {
-            self.d.copy_from_slice(&self.pg);
-            for k in 0..self.len {
-                let i = (self.head + m - 1 - k) % m;
-                let ai = self.a[i];
-                for (d, w) in self.d.iter_mut().zip(&self.w[i]) {
-                    *d -= ai * w;
-                }
-            }
-            if self.len > 0 {
-                let i = (self.head + m - 1) % m;
-                let gamma = dot(&self.s[i], &self.y[i]) / dot(&self.y[i], &self.w[i]);
-                for d in &mut self.d {
-                    *d *= gamma;
-                }
-            }
-        } else if self.len > 0 {
+        if self.len > 0 {
             let i = (self.head + m - 1) % m;
             let gamma = dot(&self.s[i], &self.y[i]) / dot(&self.y[i], &self.y[i]);
             for d in &mut self.d {
@@ -172,6 +196,72 @@ impl Lbfgs {
         }
         for d in &mut self.d {
             *d = -*d;
+        }
+    }
+
+    /// The two-loop recursion with the initial inverse Hessian `gamma P^-1`, on the
+    /// normalised single-precision pairs of [`Scaled`], in fused sweeps ([`crate::blas`]):
+    /// each update of the running vector also forms the next dot product.
+    ///
+    /// With s = sigma s^, y = eta y^, w = eta w^, q = |g| q^ the first loop is
+    /// a^_i = rho^_i s^_i.q^, q^ -= a^_i y^_i (rho^ = 1 / s^.y^); only the a^_i are kept,
+    /// because P^-1 q = |g| (P^-1 g / |g| - sum a^_i w^_i) comes from the stored vectors.
+    /// With gamma = tau s^.y^ / y^.w^ (tau = sigma / eta) and r = gamma |g| r^, the second
+    /// loop is r^ += (a^_i tau_i / gamma - rho^_i y^_i.r^) s^_i, and d = -gamma |g| r^.
+    fn direction_preconditioned(&mut self, g: &[f64]) {
+        let (m, len) = (self.scaled.s.len(), self.len);
+        let head = self.head;
+        let newest = |k: usize| (head + m - 1 - k) % m;
+        let sc = &mut self.scaled;
+        let gn = blas::dot(g, g).sqrt();
+        if len == 0 || !(gn > 0.0 && gn.is_finite()) {
+            for (d, pg) in self.d.iter_mut().zip(&sc.pg) {
+                *d = -pg;
+            }
+            return;
+        }
+        let inv = 1.0 / gn;
+        for ((q, r), (g, p)) in
+            sc.q.iter_mut()
+                .zip(sc.r.iter_mut())
+                .zip(g.iter().zip(&sc.pg))
+        {
+            *q = (g * inv) as f32;
+            *r = (p * inv) as f32;
+        }
+        // First loop, with r^ = P^-1 g / |g| - sum a^_i w^_i updated in the same sweeps.
+        let mut t = blas::dot32(&sc.s[newest(0)], &sc.q);
+        for k in 0..len {
+            let i = newest(k);
+            let ai = sc.rho[i] * t as f64;
+            sc.a[i] = ai;
+            if k + 1 < len {
+                t = blas::axpy2_dot32(
+                    &mut sc.q,
+                    &mut sc.r,
+                    -ai as f32,
+                    &sc.y[i],
+                    &sc.w[i],
+                    &sc.s[newest(k + 1)],
+                );
+            }
+        }
+        let i0 = newest(0);
+        let gamma = sc.tau[i0] / (sc.rho[i0] * sc.yw[i0]);
+        let last = newest(len - 1);
+        let mut t = blas::axpy_dot32(&mut sc.r, -sc.a[last] as f32, &sc.w[last], &sc.y[last]);
+        for k in (0..len).rev() {
+            let i = newest(k);
+            let c = (sc.a[i] * sc.tau[i] / gamma - sc.rho[i] * t as f64) as f32;
+            if k > 0 {
+                t = blas::axpy_dot32(&mut sc.r, c, &sc.s[i], &sc.y[newest(k - 1)]);
+            } else {
+                blas::axpy32(&mut sc.r, c, &sc.s[i]);
+            }
+        }
+        let f = -gamma * gn;
+        for (d, q) in self.d.iter_mut().zip(&sc.r) {
+            *d = f * *q as f64;
         }
     }
 
@@ -196,7 +286,7 @@ impl Lbfgs {
                 Pt {
                     a,
                     f: e.total,
-                    d: dot(vectors_as_flat(&self.gt), &self.d),
+                    d: dot_for(self.precond.is_some(), vectors_as_flat(&self.gt), &self.d),
                 }
             }
             _ => {
@@ -282,6 +372,12 @@ impl Lbfgs {
     }
 }
 
+/// The vectorised dot product for `plbfgs`, the running sum of plain `lbfgs` (whose runs
+/// stay bit for bit as they were).
+fn dot_for(fast: bool, a: &[f64], b: &[f64]) -> f64 {
+    if fast { blas::dot(a, b) } else { dot(a, b) }
+}
+
 /// Minimiser of the cubic through two line-search points, kept inside the middle 80 % of
 /// the bracket (bisection when the cubic is not usable).
 fn interpolate(lo: &Pt, hi: &Pt) -> f64 {
@@ -328,17 +424,18 @@ impl<P: Problem> Solver<P> for Lbfgs {
         self.rho = vec![0.0; p.memory];
         self.a = vec![0.0; p.memory];
         self.d = vec![0.0; n3];
-        self.g_old = vec![0.0; n3];
         let n = state.x.len();
         if self.precond.as_ref().is_none_or(|p| p.n() != n) {
             self.precond = match (p.preconditioner, problem.graph_edges()) {
                 (Some(shift), Some(edges)) => {
-                    let pre = LaplacianPreconditioner::new(n, edges, shift);
+                    let pre =
+                        LaplacianPreconditioner::truncated(n, edges, shift, p.preconditioner_drop);
                     if pre.is_none() {
                         return Err(IntegrateError::InvalidParameter {
-                            name: "lbfgs preconditioner shift",
+                            name: "lbfgs preconditioner shift / drop",
                             value: shift,
-                            reason: "must be positive and finite, with edges between existing nodes",
+                            reason: "the shift must be positive and finite, the drop tolerance \
+                                     non-negative and finite, with edges between existing nodes",
                         });
                     }
                     pre
@@ -347,9 +444,22 @@ impl<P: Problem> Solver<P> for Lbfgs {
             };
         }
         if self.precond.is_some() {
-            self.w = vec![vec![0.0; n3]; p.memory];
-            self.pg = vec![0.0; n3];
-            self.pg_new = vec![0.0; n3];
+            let m = p.memory;
+            self.s = Vec::new();
+            self.y = Vec::new();
+            self.scaled = Scaled {
+                s: vec![vec![0.0; n3]; m],
+                y: vec![vec![0.0; n3]; m],
+                w: vec![vec![0.0; n3]; m],
+                rho: vec![0.0; m],
+                tau: vec![0.0; m],
+                yw: vec![0.0; m],
+                a: vec![0.0; m],
+                q: vec![0.0; n3],
+                r: vec![0.0; n3],
+                pg: vec![0.0; n3],
+                pg_new: vec![0.0; n3],
+            };
         }
         self.xt = state.x.clone();
         self.gt = vec![Vector3::zeros(); state.x.len()];
@@ -364,8 +474,8 @@ impl<P: Problem> Solver<P> for Lbfgs {
         }
         state.mass = None;
         if let Some(pre) = &mut self.precond {
-            self.pg.copy_from_slice(vectors_as_flat(&state.grad));
-            pre.solve(&mut self.pg);
+            self.scaled.pg.copy_from_slice(vectors_as_flat(&state.grad));
+            pre.solve(&mut self.scaled.pg);
         }
         Ok(())
     }
@@ -388,11 +498,12 @@ impl<P: Problem> Solver<P> for Lbfgs {
         let mut tries = 0;
         let (q, energy) = loop {
             self.direction(vectors_as_flat(&state.grad));
-            let mut d0 = dot(vectors_as_flat(&state.grad), &self.d);
+            let fast = self.precond.is_some();
+            let mut d0 = dot_for(fast, vectors_as_flat(&state.grad), &self.d);
             if d0.is_nan() || d0 >= 0.0 {
                 self.reset();
                 self.direction(vectors_as_flat(&state.grad));
-                d0 = dot(vectors_as_flat(&state.grad), &self.d);
+                d0 = dot_for(fast, vectors_as_flat(&state.grad), &self.d);
             }
             let alpha = if self.len == 0 {
                 let dmax = self
@@ -416,32 +527,57 @@ impl<P: Problem> Solver<P> for Lbfgs {
             self.reset();
         };
         // Accept: s = a d, y = g_new - g_old.
-        let m = self.s.len();
-        let i = self.head;
-        self.g_old.copy_from_slice(vectors_as_flat(&state.grad));
-        for (s, d) in self.s[i].iter_mut().zip(&self.d) {
-            *s = q.a * d;
-        }
-        for ((y, gn), go) in self.y[i]
-            .iter_mut()
-            .zip(vectors_as_flat(&self.gt))
-            .zip(&self.g_old)
-        {
-            *y = gn - go;
-        }
+        let g_old = vectors_as_flat(&state.grad);
+        let g_new = vectors_as_flat(&self.gt);
         if let Some(pre) = &mut self.precond {
-            self.pg_new.copy_from_slice(vectors_as_flat(&self.gt));
-            pre.solve(&mut self.pg_new);
-            for ((w, a), b) in self.w[i].iter_mut().zip(&self.pg_new).zip(&self.pg) {
-                *w = a - b;
+            let sc = &mut self.scaled;
+            let m = sc.s.len();
+            let (sy, ss, yy) = blas::pair_stats(q.a, &self.d, g_old, g_new);
+            sc.pg_new.copy_from_slice(g_new);
+            pre.solve(&mut sc.pg_new);
+            let (sigma, eta) = (ss.sqrt(), yy.sqrt());
+            if sy > 1e-12 * sigma * eta {
+                let i = self.head;
+                let (fs, fy) = (q.a / sigma, 1.0 / eta);
+                for (s, d) in sc.s[i].iter_mut().zip(&self.d) {
+                    *s = (fs * d) as f32;
+                }
+                let mut yw = 0.0;
+                for ((((y, w), (g1, g0)), pn), p0) in sc.y[i]
+                    .iter_mut()
+                    .zip(sc.w[i].iter_mut())
+                    .zip(g_new.iter().zip(g_old))
+                    .zip(&sc.pg_new)
+                    .zip(&sc.pg)
+                {
+                    let (yv, wv) = (fy * (g1 - g0), fy * (pn - p0));
+                    *y = yv as f32;
+                    *w = wv as f32;
+                    yw += yv * wv;
+                }
+                sc.rho[i] = sigma * eta / sy;
+                sc.tau[i] = sigma / eta;
+                sc.yw[i] = yw;
+                self.head = (self.head + 1) % m;
+                self.len = (self.len + 1).min(m);
             }
-            std::mem::swap(&mut self.pg, &mut self.pg_new);
-        }
-        let sy = dot(&self.s[i], &self.y[i]);
-        if sy > 1e-12 * dot(&self.s[i], &self.s[i]).sqrt() * dot(&self.y[i], &self.y[i]).sqrt() {
-            self.rho[i] = 1.0 / sy;
-            self.head = (self.head + 1) % m;
-            self.len = (self.len + 1).min(m);
+            std::mem::swap(&mut sc.pg, &mut sc.pg_new);
+        } else {
+            let m = self.s.len();
+            let i = self.head;
+            for (s, d) in self.s[i].iter_mut().zip(&self.d) {
+                *s = q.a * d;
+            }
+            for ((y, gn), go) in self.y[i].iter_mut().zip(g_new).zip(g_old) {
+                *y = gn - go;
+            }
+            let (s, y) = (&self.s[i], &self.y[i]);
+            let sy = dot(s, y);
+            if sy > 1e-12 * dot(s, s).sqrt() * dot(y, y).sqrt() {
+                self.rho[i] = 1.0 / sy;
+                self.head = (self.head + 1) % m;
+                self.len = (self.len + 1).min(m);
+            }
         }
         std::mem::swap(&mut state.x, &mut self.xt);
         std::mem::swap(&mut state.grad, &mut self.gt);
