@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{R, icosphere, perturbed};
+use common::{R, icosphere, open_cap, perturbed};
 use erythro_energy::{Energy, Model, Moduli, Parallelism, Status, Workspace};
 use erythro_mesh::TriMesh;
 use erythro_mesh::nalgebra::{Point3, Rotation3, Vector3};
@@ -30,6 +30,11 @@ fn max_norm(g: &[Vector3<f64>]) -> f64 {
 /// Central differences with step eps^(1/3) times the edge length, every coordinate.
 fn check_fd(name: &str, subdivisions: usize, seed: u64) {
     let (mesh, model, x) = setup(subdivisions, seed);
+    check_fd_on(name, &mesh, &model, &x);
+}
+
+fn check_fd_on(name: &str, mesh: &TriMesh, model: &Model, x: &[Point3<f64>]) {
+    let x = x.to_vec();
     let term = model.term(name).unwrap();
     let mut ws = model.workspace();
     let g = gradient(term, &x, &mut ws);
@@ -77,6 +82,17 @@ fd_tests! {
     fd_global_area => "E_A",
     fd_local_area => "E_a",
     fd_volume => "E_V",
+}
+
+#[test]
+fn fd_on_an_open_cap() {
+    let cap = open_cap(&icosphere(2, R));
+    assert!(!cap.topology().boundary_edges().is_empty());
+    let model = Model::new(&cap, Moduli::paper()).unwrap();
+    let x = perturbed(&cap, 0.03 * R, 5);
+    for name in ["E_S", "E_B", "E_A", "E_a", "E_V"] {
+        check_fd_on(name, &cap, &model, &x);
+    }
 }
 
 #[test]

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{R, perturbed};
+use common::{R, icosphere, open_cap, perturbed};
 use erythro_energy::{Model, Moduli, Parallelism, Status, force_baseline};
 use erythro_mesh::generate::uniform_sphere;
 use erythro_mesh::nalgebra::{Point3, Vector3};
@@ -32,9 +32,15 @@ fn evaluate(model: &Model, x: &[Point3<f64>]) -> Outcome {
 
 #[test]
 fn avx2_and_baseline_passes_agree() {
-    // 775 nodes: 1546 faces and 2319 edges, so the last blocks hold ghosts.
-    let mesh = uniform_sphere(775, R).unwrap();
-    let x = perturbed(&mesh, 0.03 * R, 7);
+    // 775 nodes: 1546 faces and 2319 edges, so the last blocks hold ghosts; and an open cap,
+    // whose boundary edges have one face each.
+    for mesh in [uniform_sphere(775, R).unwrap(), open_cap(&icosphere(2, R))] {
+        agree_on(&mesh);
+    }
+}
+
+fn agree_on(mesh: &erythro_mesh::TriMesh) {
+    let x = perturbed(mesh, 0.03 * R, 7);
     let paper = Moduli::paper();
     let alone = |f: fn(&mut Moduli)| {
         let mut m = Moduli {
@@ -58,7 +64,7 @@ fn avx2_and_baseline_passes_agree() {
     ];
     for (name, moduli) in cases {
         for par in [Parallelism::Serial, Parallelism::Parallel] {
-            let model = Model::new(&mesh, moduli).unwrap().with_parallelism(par);
+            let model = Model::new(mesh, moduli).unwrap().with_parallelism(par);
             force_baseline(true);
             let (ea, sa, ga) = evaluate(&model, &x);
             force_baseline(false);

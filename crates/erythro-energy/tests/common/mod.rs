@@ -100,3 +100,26 @@ pub fn oracle_sphere(case: &std::path::Path) -> TriMesh {
     )
     .unwrap()
 }
+
+/// The faces of `mesh` whose centroid lies above z = -R/3, reindexed: an open cap whose
+/// boundary edges have one face each.
+pub fn open_cap(mesh: &TriMesh) -> TriMesh {
+    let p = mesh.positions();
+    let kept: Vec<[u32; 3]> = mesh
+        .faces()
+        .iter()
+        .copied()
+        .filter(|f| f.iter().map(|&v| p[v as usize].z).sum::<f64>() / 3.0 > -R / 3.0)
+        .collect();
+    let mut index = vec![u32::MAX; p.len()];
+    let mut positions = Vec::new();
+    for &v in kept.iter().flatten() {
+        if index[v as usize] == u32::MAX {
+            index[v as usize] = positions.len() as u32;
+            positions.push(p[v as usize]);
+        }
+    }
+    let faces = kept.iter().map(|f| f.map(|v| index[v as usize])).collect();
+    let options = erythro_mesh::MeshOptions::default().with_allow_open(true);
+    TriMesh::with_options(positions, faces, &options).unwrap()
+}
