@@ -8,7 +8,9 @@
 //!   (a transposed horizontal sum), then one square root and one division serve four
 //!   edges: with q = 1 / (L (1 + c)), 1/L = q (1 + c) and 1/(1 + c) = q L.
 //! - Pass 3 keeps one face per iteration with x, y and z in the lanes of one register,
-//!   which needs no transposes for the gathers and the scatter.
+//!   which needs no transposes for the gathers and the scatter. It runs as two loops, the
+//!   first gathering W_f and the sides' s_e into scratch, the second turning them into
+//!   corner gradients: two short dependency chains per face instead of one long one.
 //!
 //! Every intrinsic used is a safe function inside these `#[target_feature]` functions;
 //! records become registers through `bytemuck::cast`.

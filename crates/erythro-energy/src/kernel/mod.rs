@@ -243,7 +243,8 @@ pub struct Workspace {
     /// `[dE_B/dc (J), c dE_B/dc (J), (dE/dL)/L times the face's share (J/m^2), 0]`,
     /// c = n1.n2 (lanes H_DEDC, H_CD, H_S).
     hinges: Vec<Rec>,
-    /// W_f = dE/dN_f (J/m^2) per face (pass 3's first half).
+    /// Scratch of the AVX2 pass 3, which runs as two loops: W_f = dE/dN_f (J/m^2) per face,
+    /// then each face's three side values s_e (J/m^2); 2 x faces records.
     wbuf: Vec<Rec>,
     /// Gradient accumulators (J/m): one for the serial path, one per chunk for rayon.
     partials: Vec<Vec<Rec>>,
@@ -511,6 +512,7 @@ fn face_grad_pass_base(
     fi: FaceIn<'_>,
     ei: EdgeIn<'_>,
     range: std::ops::Range<usize>,
+    // The AVX2 pass's scratch; one loop here needs none.
     _wbuf: &mut [Rec],
     grad: &mut [Rec],
 ) {
