@@ -133,6 +133,7 @@ pub(super) fn face_pass(
     let a0s = blocks(&prep.a0[start..start + n]);
     let inv_a0s = blocks(&prep.inv_a0[start..start + n]);
     let o_n = blocks_mut(out.normals);
+    let o_sides = out.side_l2.chunks_exact_mut(3 * 4);
     let o_inv = blocks_mut(out.inv_len);
     let o_nz = blocks_mut(out.nz);
     let o_q = blocks_mut(out.q);
@@ -147,9 +148,9 @@ pub(super) fn face_pass(
     let mut degenerate = usize::MAX;
     let it = fv
         .zip(a0s.zip(inv_a0s))
-        .zip(o_n)
+        .zip(o_n.zip(o_sides))
         .zip(o_inv.zip(o_nz.zip(o_q)));
-    for (b, (((f, (a0, inv_a0)), on), (oi, (onz, oq)))) in it.enumerate() {
+    for (b, (((f, (a0, inv_a0)), (on, sides)), (oi, (onz, oq)))) in it.enumerate() {
         let corner = |k: usize| {
             transpose3([
                 ld(&x4[f[0].v[k] as usize]),
@@ -177,6 +178,16 @@ pub(super) fn face_pass(
         let len2 = _mm256_fmadd_pd(nz, nz, _mm256_fmadd_pd(ny, ny, _mm256_mul_pd(nx, nx)));
         let l1 = _mm256_fmadd_pd(e1z, e1z, _mm256_fmadd_pd(e1y, e1y, _mm256_mul_pd(e1x, e1x)));
         let l2 = _mm256_fmadd_pd(e2z, e2z, _mm256_fmadd_pd(e2y, e2y, _mm256_mul_pd(e2x, e2x)));
+        let (e3x, e3y, e3z) = (
+            _mm256_sub_pd(e2x, e1x),
+            _mm256_sub_pd(e2y, e1y),
+            _mm256_sub_pd(e2z, e1z),
+        );
+        let l3 = _mm256_fmadd_pd(e3z, e3z, _mm256_fmadd_pd(e3y, e3y, _mm256_mul_pd(e3x, e3x)));
+        // Sides (v0,v1), (v1,v2), (v2,v0), four faces each (see side_slot).
+        for (o, v) in sides.chunks_exact_mut(4).zip([l1, l3, l2]) {
+            o.copy_from_slice(&lanes(v));
+        }
         let threshold = _mm256_mul_pd(tol, _mm256_mul_pd(l1, l2));
         let len = _mm256_sqrt_pd(len2);
         let ok = _mm256_cmp_pd::<_CMP_GT_OQ>(len2, threshold);
@@ -223,13 +234,13 @@ pub(super) fn face_pass(
 pub(super) fn edge_pass(
     prep: &Prepared,
     k: &Coeffs,
-    x4: &[Rec],
+    side_l2: &[f64],
     normals: &[Rec],
     start: usize,
     out: EdgeOut<'_>,
 ) -> EdgeSums {
     let n = out.hinges.len();
-    let ev = blocks(&prep.edge_v[start..start + n]);
+    let es = blocks(&prep.edge_side[start..start + n]);
     let ef = blocks(&prep.edge_f[start..start + n]);
     let l0s = blocks(&prep.l0[start..start + n]);
     let ints = blocks(&prep.interior[start..start + n]);
@@ -251,19 +262,21 @@ pub(super) fn edge_pass(
     let mut min_e = zero;
     let mut idx = _mm256_add_pd(set1(start as f64), _mm256_setr_pd(0.0, 1.0, 2.0, 3.0));
     let four = set1(4.0);
-    let it = ev.zip(ef).zip(l0s.zip(ints).zip(shares)).zip(o_h);
-    for (((ev, ef), ((l0, interior), share)), oh) in it {
-        let mut dd = [zero; 4];
+    let it = es.zip(ef).zip(l0s.zip(ints).zip(shares)).zip(o_h);
+    for (((es, ef), ((l0, interior), share)), oh) in it {
         let mut nn = [zero; 4];
         for l in 0..4 {
-            let d = _mm256_sub_pd(ld(&x4[ev[l][0] as usize]), ld(&x4[ev[l][1] as usize]));
-            dd[l] = _mm256_mul_pd(d, d);
             nn[l] = _mm256_mul_pd(
                 ld(&normals[ef[l][0] as usize]),
                 ld(&normals[ef[l][1] as usize]),
             );
         }
-        let l2 = hsum4(dd);
+        let l2 = _mm256_setr_pd(
+            side_l2[es[0] as usize],
+            side_l2[es[1] as usize],
+            side_l2[es[2] as usize],
+            side_l2[es[3] as usize],
+        );
         let c = hsum4(nn);
         let interior = ld4(interior);
         let len = _mm256_sqrt_pd(l2);

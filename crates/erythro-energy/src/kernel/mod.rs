@@ -104,6 +104,9 @@ pub(crate) struct Prepared {
     interior: Vec<f64>,
     /// Share of s_e each adjacent face adds: 1/2 inside, 1 on the boundary.
     share: Vec<f64>,
+    /// Where pass 1 leaves each edge's squared length: the slot of a side of its first face
+    /// in the workspace's `side_l2` (see [`side_slot`]); ghosts name the zero block.
+    edge_side: Vec<u32>,
     pub hinge_of_edge: Vec<u32>,
     pub reference: ReferenceState,
 }
@@ -126,6 +129,13 @@ const H_S: usize = 2;
 
 fn padded(n: usize) -> usize {
     n.div_ceil(LANES) * LANES
+}
+
+/// Slot of side `k` of face `f` in `side_l2`: per block of four faces, the four faces'
+/// side 0, then their side 1, then their side 2, so that pass 1 stores three vectors.
+/// Sides are (v0,v1), (v1,v2), (v2,v0).
+fn side_slot(f: usize, k: usize) -> usize {
+    (f / LANES) * 3 * LANES + k * LANES + f % LANES
 }
 
 impl Prepared {
@@ -175,6 +185,14 @@ impl Prepared {
             a0[f] = reference.face_areas()[f];
             inv_a0[f] = 1.0 / a0[f];
         }
+        let mut edge_side = vec![(3 * nf_pad) as u32; ne_pad];
+        for (f, es) in topo.face_edges().iter().enumerate() {
+            for (k, &e) in es.iter().enumerate() {
+                if edge_f[e as usize][0] == f as u32 {
+                    edge_side[e as usize] = side_slot(f, k) as u32;
+                }
+            }
+        }
         let mut hinge_of_edge = vec![u32::MAX; ne];
         for (h, &e) in topo.hinge_edges().iter().enumerate() {
             hinge_of_edge[e as usize] = h as u32;
@@ -191,6 +209,7 @@ impl Prepared {
             l0,
             interior,
             share,
+            edge_side,
             hinge_of_edge,
             reference,
         }
@@ -237,6 +256,8 @@ pub struct Workspace {
     inv_len: Vec<f64>,
     /// N_z (m^2).
     nz: Vec<f64>,
+    /// Squared side lengths (m^2) of the faces (see [`side_slot`]), then one zero block.
+    side_l2: Vec<f64>,
     /// K_a (A_n - A_n0) / A_n0 / 2 (J/m^2): the local-area part of dE/dA_n, halved.
     q: Vec<f64>,
     /// Per edge (padded, then one zero block that ghost faces name): the record
@@ -268,6 +289,7 @@ impl Workspace {
             self.normals = vec![Rec::default(); nf];
             self.inv_len = vec![0.0; nf];
             self.nz = vec![0.0; nf];
+            self.side_l2 = vec![0.0; 3 * nf + LANES];
             self.q = vec![0.0; nf];
             self.wbuf = vec![Rec::default(); 2 * nf];
         }
@@ -298,6 +320,8 @@ impl Workspace {
 /// The per-face outputs of pass 1 for one range of faces.
 pub(crate) struct FaceOut<'a> {
     pub normals: &'a mut [Rec],
+    /// Three entries per face, laid out by [`side_slot`] relative to the range's start.
+    pub side_l2: &'a mut [f64],
     pub inv_len: &'a mut [f64],
     pub nz: &'a mut [f64],
     pub q: &'a mut [f64],
@@ -426,7 +450,12 @@ fn face_pass_base(
         let e2 = sub(pc, pa);
         let v = cross(e1, e2);
         let len2 = dot3(v, v);
-        let threshold = DEGENERATE_SIN2 * dot3(e1, e1) * dot3(e2, e2);
+        let (l1, l3) = (dot3(e1, e1), dot3(e2, e2));
+        let e3 = sub(e2, e1);
+        out.side_l2[side_slot(f, 0)] = l1;
+        out.side_l2[side_slot(f, 1)] = dot3(e3, e3);
+        out.side_l2[side_slot(f, 2)] = l3;
+        let threshold = DEGENERATE_SIN2 * l1 * l3;
         let len = len2.sqrt();
         let inv = if len2 > threshold { 1.0 / len } else { 0.0 };
         // NaN coordinates are not a degenerate face: they surface as Status::NonFinite.
@@ -452,7 +481,7 @@ fn face_pass_base(
 fn edge_pass_base(
     prep: &Prepared,
     k: &Coeffs,
-    x4: &[Rec],
+    side_l2: &[f64],
     normals: &[Rec],
     start: usize,
     out: EdgeOut<'_>,
@@ -463,7 +492,7 @@ fn edge_pass_base(
         .hinges
         .iter_mut()
         .zip(
-            prep.edge_v[start..start + n]
+            prep.edge_side[start..start + n]
                 .iter()
                 .zip(&prep.edge_f[start..start + n]),
         )
@@ -473,9 +502,8 @@ fn edge_pass_base(
                 .zip(&prep.interior[start..start + n]),
         )
         .zip(&prep.share[start..start + n]);
-    for (e, (((o_h, (&[a, b], &[f1, f2])), (&l0, &interior)), &share)) in it.enumerate() {
-        let d = sub(x4[a as usize].0, x4[b as usize].0);
-        let l2 = dot3(d, d);
+    for (e, (((o_h, (&side, &[f1, f2])), (&l0, &interior)), &share)) in it.enumerate() {
+        let l2 = side_l2[side as usize];
         let c = dot3(normals[f1 as usize].0, normals[f2 as usize].0);
         let len = l2.sqrt();
         let inv_len = if l2 > 0.0 { 1.0 / len } else { 0.0 };
@@ -619,7 +647,7 @@ fn face_pass(
 fn edge_pass(
     prep: &Prepared,
     k: &Coeffs,
-    x4: &[Rec],
+    side_l2: &[f64],
     normals: &[Rec],
     start: usize,
     out: EdgeOut<'_>,
@@ -627,9 +655,9 @@ fn edge_pass(
     #[cfg(target_arch = "x86_64")]
     if use_avx2() {
         // SAFETY: the CPU has AVX2 and FMA (use_avx2 checked them).
-        return unsafe { avx2::edge_pass(prep, k, x4, normals, start, out) };
+        return unsafe { avx2::edge_pass(prep, k, side_l2, normals, start, out) };
     }
-    edge_pass_base(prep, k, x4, normals, start, out)
+    edge_pass_base(prep, k, side_l2, normals, start, out)
 }
 
 #[allow(unsafe_code, clippy::too_many_arguments)]
@@ -693,18 +721,21 @@ pub(crate) fn evaluate(
     }
     let x4 = &ws.x4;
 
-    let fs = if !needs_faces {
+    // Pass 1 also leaves the side lengths that pass 2 needs.
+    let fs = if !(needs_faces || needs_edges) {
         FaceSums::ZERO
     } else if parallel {
         let cs = chunk_len(nf, np);
         ws.normals
             .par_chunks_mut(cs)
+            .zip(ws.side_l2[..3 * nf].par_chunks_mut(3 * cs))
             .zip(ws.inv_len.par_chunks_mut(cs))
             .zip(ws.nz.par_chunks_mut(cs).zip(ws.q.par_chunks_mut(cs)))
             .enumerate()
-            .map(|(c, ((normals, inv_len), (nz, q)))| {
+            .map(|(c, (((normals, side_l2), inv_len), (nz, q)))| {
                 let out = FaceOut {
                     normals,
+                    side_l2,
                     inv_len,
                     nz,
                     q,
@@ -715,6 +746,7 @@ pub(crate) fn evaluate(
     } else {
         let out = FaceOut {
             normals: &mut ws.normals,
+            side_l2: &mut ws.side_l2[..3 * nf],
             inv_len: &mut ws.inv_len,
             nz: &mut ws.nz,
             q: &mut ws.q,
@@ -745,7 +777,7 @@ pub(crate) fn evaluate(
         de_dv = k.k_v * r;
     }
 
-    let normals = &ws.normals;
+    let (normals, side_l2) = (&ws.normals, &ws.side_l2);
     let es = if !needs_edges {
         EdgeSums::ZERO
     } else if parallel {
@@ -753,13 +785,13 @@ pub(crate) fn evaluate(
         ws.hinges[..ne]
             .par_chunks_mut(cs)
             .enumerate()
-            .map(|(c, hinges)| edge_pass(prep, k, x4, normals, c * cs, EdgeOut { hinges }))
+            .map(|(c, hinges)| edge_pass(prep, k, side_l2, normals, c * cs, EdgeOut { hinges }))
             .reduce(|| EdgeSums::ZERO, EdgeSums::merge)
     } else {
         let out = EdgeOut {
             hinges: &mut ws.hinges[..ne],
         };
-        edge_pass(prep, k, x4, normals, 0, out)
+        edge_pass(prep, k, side_l2, normals, 0, out)
     };
     if k.k_s > 0.0 {
         energies.e_s = 0.5 * k.k_s * es.stretch;
@@ -834,7 +866,7 @@ pub(crate) fn evaluate(
         }
     }
 
-    let status = if fs.degenerate != usize::MAX {
+    let status = if needs_faces && fs.degenerate != usize::MAX {
         Status::DegenerateFace {
             face: fs.degenerate,
         }
