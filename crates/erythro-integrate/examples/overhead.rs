@@ -3,7 +3,7 @@
 //! initial max |F|, single-threaded, as the `integrate` bench runs it.
 //!
 //! `cargo run --release -p erythro-integrate --example overhead -- <dir> [methods] [repeats]
-//! [plbfgs_memory] [plbfgs_shift] [perturbation_seed] [plbfgs_drop]`
+//! [plbfgs_memory] [plbfgs_shift] [perturbation_seed] [plbfgs_drop] [plbfgs_square]`
 
 use erythro_energy::{Model, Moduli, Parallelism};
 use erythro_integrate::nalgebra::{Point3, Vector3};
@@ -67,6 +67,9 @@ impl<P: Problem> Problem for Timed<P> {
     fn graph_edges(&self) -> Option<&[[u32; 2]]> {
         self.inner.graph_edges()
     }
+    fn global_mode_into(&mut self, x: &[Point3<f64>], mode: &mut [Vector3<f64>]) -> Option<f64> {
+        self.inner.global_mode_into(x, mode)
+    }
 }
 
 fn main() {
@@ -89,7 +92,14 @@ fn main() {
         .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
         .collect();
     let mesh = TriMesh::new(x, f).expect("valid mesh");
-    let model = Model::new(&mesh, Moduli::paper())
+    let mut moduli = Moduli::paper();
+    if let Ok(v) = std::env::var("ERY_KA") {
+        moduli.k_area = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("ERY_KV") {
+        moduli.k_v = v.parse().unwrap();
+    }
+    let model = Model::new(&mesh, moduli)
         .expect("model")
         .with_parallelism(Parallelism::Serial);
     println!(
@@ -106,6 +116,14 @@ fn main() {
         if let Some(t) = args.get(7) {
             settings.plbfgs.preconditioner_drop = t.parse().unwrap();
         }
+        if let Some(b) = args.get(8) {
+            settings.plbfgs.preconditioner_square = b.parse().unwrap();
+        }
+        if let Ok(v) = std::env::var("ERY_MODE") {
+            let v: Vec<f64> = v.split(',').map(|t| t.parse().unwrap()).collect();
+            settings.plbfgs.global_mode = v[0];
+            settings.plbfgs.global_mode_refresh = v[1] as usize;
+        }
         let mut best = None::<(f64, f64)>;
         let mut last = None;
         for _ in 0..repeats {
@@ -120,12 +138,13 @@ fn main() {
                         .with_max_force(ForceTolerance::Relative(1e-6))
                         .with_max_steps(3_000_000),
                 )
-                .with_perturbation(Some(Perturbation {
-                    seed: args
-                        .get(6)
-                        .map_or(Perturbation::default().seed, |s| s.parse().unwrap()),
-                    ..Perturbation::default()
-                }))
+                .with_perturbation(match args.get(6).map(String::as_str) {
+                    Some("none") => None,
+                    s => Some(Perturbation {
+                        seed: s.map_or(Perturbation::default().seed, |s| s.parse().unwrap()),
+                        ..Perturbation::default()
+                    }),
+                })
                 .with_saddle_check(Some(SaddleCheck::default()))
                 .run(mesh.positions())
                 .expect("run");
@@ -145,13 +164,74 @@ fn main() {
         };
         let t = Instant::now();
         let c = curvature(&mut problem, &out.state.x, &SaddleCheck::default().lanczos).unwrap();
+        if std::env::var("ERY_PPROBE").is_ok() {
+            let edges = problem.graph_edges().unwrap().to_vec();
+            let n = mesh.n_vertices();
+            for (shift, drop) in [(0.1, 0.0), (0.1, 0.01), (0.01, 0.01), (1.0, 0.01)] {
+                let mut pre = erythro_integrate::precond::LaplacianPreconditioner::truncated(
+                    n, &edges, shift, drop,
+                )
+                .unwrap();
+                for steps in [8, 10, 15, 20, 30] {
+                    let o = erythro_integrate::stability::LanczosOptions {
+                        steps,
+                        relative_step: 1e-7,
+                        forward: true,
+                        ..Default::default()
+                    };
+                    let pc = erythro_integrate::stability::curvature_preconditioned;
+                    let c = pc(&mut problem, &out.state.x, &o, &mut pre).unwrap();
+                    let mut x0 = mesh.positions().to_vec();
+                    let c0 = pc(&mut problem, &x0, &o, &mut pre).unwrap();
+                    Perturbation::default().apply(&mut x0);
+                    let c1 = pc(&mut problem, &x0, &o, &mut pre).unwrap();
+                    println!(
+                        "  pprobe shift {shift} drop {drop} steps {steps}: minimum {:.4e} / {:.4e}, sphere {:.4e}, perturbed sphere {:.4e}",
+                        c.lambda_min, c.lambda_max, c0.lambda_min, c1.lambda_min
+                    );
+                }
+            }
+        }
+        if std::env::var("ERY_PROBE").is_ok() {
+            for (forward, h) in [
+                (false, 1e-5),
+                (true, 1e-5),
+                (true, 1e-6),
+                (true, 1e-7),
+                (true, 1e-8),
+            ] {
+                for steps in [20, 30, 40, 60] {
+                    let o = erythro_integrate::stability::LanczosOptions {
+                        steps,
+                        relative_step: h,
+                        forward,
+                        ..Default::default()
+                    };
+                    let c = curvature(&mut problem, &out.state.x, &o).unwrap();
+                    let mut x0 = mesh.positions().to_vec();
+                    let c0 = curvature(&mut problem, &x0, &o).unwrap();
+                    Perturbation::default().apply(&mut x0);
+                    let c1 = curvature(&mut problem, &x0, &o).unwrap();
+                    println!(
+                        "  probe forward {forward} h {h:e} steps {steps}: minimum {:.4e} / {:.4e}, sphere {:.4e}, perturbed sphere {:.4e}",
+                        c.lambda_min, c.lambda_max, c0.lambda_min, c1.lambda_min
+                    );
+                }
+            }
+        }
         let probe = t.elapsed().as_secs_f64();
         println!(
             "  saddle probe: {:.2} ms, of which {:.2} ms in {} evaluations (lambda_min {:.3e} N/m)",
             probe * 1e3,
             problem.spent.as_secs_f64() * 1e3,
-            2 * c.n_products,
+            c.n_gradient_evals,
             c.lambda_min
+        );
+        println!(
+            "  {} saddle escapes, final lambda_min {:.3e} N/m, stop {:?}",
+            out.saddle_escapes,
+            out.lambda_min.unwrap_or(f64::NAN),
+            out.stop
         );
         let s = measure(&mesh.with_positions(out.state.x.clone()).unwrap()).unwrap();
         let evals = out.n_gradient_evals + out.n_energy_evals;

@@ -3,9 +3,12 @@
 
 use crate::error::{Instability, IntegrateError};
 use crate::perturb::{Perturbation, rms_radius};
-use crate::problem::{Counting, Energy, Problem, all_finite, as_flat};
+use crate::precond::LaplacianPreconditioner;
+use crate::problem::{Counting, Energy, EvalFailure, Problem, all_finite, as_flat};
 use crate::solver::Solver;
-use crate::stability::{LanczosOptions, curvature, verlet_limit};
+use crate::stability::{
+    Curvature, LanczosOptions, curvature, curvature_preconditioned, verlet_limit,
+};
 use crate::state::State;
 use nalgebra::Point3;
 
@@ -152,6 +155,15 @@ pub struct SaddleCheck {
     pub relative_step: f64,
     /// Escapes allowed before the run stops where it is, default 10.
     pub max_escapes: u32,
+    /// Lanczos options of the preconditioned probe
+    /// ([`crate::stability::curvature_preconditioned`]), used instead of `lanczos` when the
+    /// problem has [`Problem::graph_edges`]: on L^-1 H L^-T, P = L L^T the solver's
+    /// preconditioner ([`Solver::preconditioner`]) or else the shifted graph Laplacian
+    /// (shift 0.1, drop tolerance 0.01, factored once per run). Default 30 steps of forward
+    /// differences with relative step `1e-7` (31 + 2 evaluations). On fib774 it finds the
+    /// sphere's negative curvature (-1.6e-8 N/m), which 60 plain steps (120 evaluations) do
+    /// not (+5.9e-8); `docs/model.md`, "Minimisers". `None` for the plain probe always.
+    pub preconditioned: Option<LanczosOptions>,
 }
 
 impl Default for SaddleCheck {
@@ -164,6 +176,12 @@ impl Default for SaddleCheck {
             threshold: 1e-5,
             relative_step: 1e-2,
             max_escapes: 10,
+            preconditioned: Some(LanczosOptions {
+                steps: 30,
+                relative_step: 1e-7,
+                forward: true,
+                ..LanczosOptions::default()
+            }),
         }
     }
 }
@@ -208,6 +226,8 @@ pub struct Executor<'o, P: Problem, S> {
     perturbation: Option<Perturbation>,
     saddle: Option<SaddleCheck>,
     blow_up: f64,
+    /// The saddle probe's own preconditioner, when the solver has none.
+    probe_pre: Option<LaplacianPreconditioner>,
 }
 
 impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
@@ -222,6 +242,7 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
             perturbation: None,
             saddle: None,
             blow_up: 100.0,
+            probe_pre: None,
         }
     }
 
@@ -247,6 +268,27 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
     pub fn with_saddle_check(mut self, check: Option<SaddleCheck>) -> Self {
         self.saddle = check;
         self
+    }
+
+    /// The saddle probe at `x`: preconditioned when the check asks for it and the problem
+    /// has a graph, else plain.
+    fn probe(&mut self, x: &[Point3<f64>], check: &SaddleCheck) -> Result<Curvature, EvalFailure> {
+        if let Some(options) = &check.preconditioned {
+            if let Some(pre) = self.solver.preconditioner() {
+                return curvature_preconditioned(&mut self.problem, x, options, pre);
+            }
+            let n = x.len();
+            if self.probe_pre.as_ref().is_none_or(|p| p.n() != n) {
+                self.probe_pre = self
+                    .problem
+                    .graph_edges()
+                    .and_then(|e| LaplacianPreconditioner::truncated(n, e, 0.1, 0.01));
+            }
+            if let Some(pre) = &mut self.probe_pre {
+                return curvature_preconditioned(&mut self.problem, x, options, pre);
+            }
+        }
+        curvature(&mut self.problem, x, &check.lanczos)
     }
 
     /// Runs from `x0` (m).
@@ -293,7 +335,8 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
                     Stop::ForceTolerance | Stop::EnergyChange | Stop::RoundOff
                 );
                 if let (true, Some(check)) = (converged, self.saddle) {
-                    let c = curvature(&mut self.problem, &state.x, &check.lanczos)
+                    let c = self
+                        .probe(&state.x, &check)
                         .map_err(|e| self.unstable(&state, Instability::Evaluation(e)))?;
                     lambda_min = Some(c.lambda_min);
                     if c.lambda_min < -check.threshold * c.lambda_max.abs()

@@ -54,6 +54,18 @@ pub struct LbfgsParams {
     /// dropped. Default `0.01` (2.5 times fewer entries at 774 nodes for about 4 % more
     /// iterations); 0 keeps the exact factor. Unused without a preconditioner.
     pub preconditioner_drop: f64,
+    /// Weight b (dimensionless) of the biharmonic term of the preconditioner,
+    /// P = b L^2 + L + c I ([`LaplacianPreconditioner::biharmonic`]), default 0 (P = L + c I).
+    /// Unused without a preconditioner.
+    pub preconditioner_square: f64,
+    /// Weight (dimensionless) of the problem's global stiff mode
+    /// ([`Problem::global_mode_into`]) in the preconditioner: P_k = P + beta u u^T, u the
+    /// mode's unit direction, beta = weight * gamma * k its stiffness k (N/m) in the units
+    /// of P (gamma the current scaling of the initial inverse Hessian `gamma P^-1`), applied
+    /// by Sherman-Morrison (one more solve per refresh). 0 switches it off. Default 0.
+    pub global_mode: f64,
+    /// Accepted steps between recomputations of the global mode (at least 1), default 1.
+    pub global_mode_refresh: usize,
 }
 
 impl Default for LbfgsParams {
@@ -67,6 +79,9 @@ impl Default for LbfgsParams {
             noise: 1e-13,
             preconditioner: None,
             preconditioner_drop: 0.01,
+            preconditioner_square: 0.0,
+            global_mode: 0.0,
+            global_mode_refresh: 1,
         }
     }
 }
@@ -133,6 +148,14 @@ struct Scaled {
     pg: Vec<f64>,
     /// P^-1 g at the trial point being accepted.
     pg_new: Vec<f64>,
+    /// The global mode u (unit), empty when off.
+    mode: Vec<f64>,
+    /// v = P^-1 u.
+    pmode: Vec<f64>,
+    /// Sherman-Morrison coefficient c: P_k^-1 = P^-1 - c v v^T; 0 when no mode is known.
+    mode_c: f64,
+    /// Accepted steps since the mode was computed.
+    since_mode: usize,
 }
 
 /// A line-search point: step, energy, directional derivative.
@@ -215,8 +238,18 @@ impl Lbfgs {
         let sc = &mut self.scaled;
         let gn = blas::dot(g, g).sqrt();
         if len == 0 || !(gn > 0.0 && gn.is_finite()) {
-            for (d, pg) in self.d.iter_mut().zip(&sc.pg) {
-                *d = -pg;
+            let c = if sc.mode_c > 0.0 {
+                sc.mode_c * blas::dot(&sc.mode, &sc.pg)
+            } else {
+                0.0
+            };
+            for ((d, pg), v) in self
+                .d
+                .iter_mut()
+                .zip(&sc.pg)
+                .zip(sc.pmode.iter().chain(std::iter::repeat(&0.0)))
+            {
+                *d = -(pg - c * v);
             }
             return;
         }
@@ -247,9 +280,28 @@ impl Lbfgs {
             }
         }
         let i0 = newest(0);
-        let gamma = sc.tau[i0] / (sc.rho[i0] * sc.yw[i0]);
         let last = newest(len - 1);
-        let mut t = blas::axpy_dot32(&mut sc.r, -sc.a[last] as f32, &sc.w[last], &sc.y[last]);
+        let (gamma, mut t);
+        if sc.mode_c > 0.0 {
+            // P_k^-1 q = P^-1 q - c v (u . P^-1 q), and y.P_k^-1 y for gamma likewise.
+            blas::axpy32(&mut sc.r, -sc.a[last] as f32, &sc.w[last]);
+            let ur: f64 = sc.mode.iter().zip(&sc.r).map(|(u, r)| u * *r as f64).sum();
+            let f = (sc.mode_c * ur) as f32;
+            for (r, v) in sc.r.iter_mut().zip(&sc.pmode) {
+                *r -= f * *v as f32;
+            }
+            let uw: f64 = sc
+                .mode
+                .iter()
+                .zip(&sc.w[i0])
+                .map(|(u, w)| u * *w as f64)
+                .sum();
+            gamma = sc.tau[i0] / (sc.rho[i0] * (sc.yw[i0] - sc.mode_c * uw * uw));
+            t = blas::dot32(&sc.y[last], &sc.r);
+        } else {
+            gamma = sc.tau[i0] / (sc.rho[i0] * sc.yw[i0]);
+            t = blas::axpy_dot32(&mut sc.r, -sc.a[last] as f32, &sc.w[last], &sc.y[last]);
+        }
         for k in (0..len).rev() {
             let i = newest(k);
             let c = (sc.a[i] * sc.tau[i] / gamma - sc.rho[i] * t as f64) as f32;
@@ -366,6 +418,34 @@ impl Lbfgs {
         None
     }
 
+    /// Recomputes the global mode u at `x`, v = P^-1 u and the Sherman-Morrison
+    /// coefficient for the current gamma (none before the first pair).
+    fn refresh_mode<P: Problem>(&mut self, problem: &mut P, x: &[Point3<f64>]) {
+        let sc = &mut self.scaled;
+        sc.since_mode = 0;
+        sc.mode_c = 0.0;
+        let (Some(pre), true) = (&mut self.precond, self.params.global_mode > 0.0) else {
+            return;
+        };
+        let Some(k) = problem.global_mode_into(x, &mut self.gt) else {
+            return;
+        };
+        let m = sc.s.len();
+        if self.len == 0 || !(k > 0.0 && k.is_finite()) {
+            return;
+        }
+        let i0 = (self.head + m - 1) % m;
+        let gamma = sc.tau[i0] / (sc.rho[i0] * sc.yw[i0]);
+        sc.mode.copy_from_slice(vectors_as_flat(&self.gt));
+        sc.pmode.copy_from_slice(&sc.mode);
+        pre.solve(&mut sc.pmode);
+        let beta = self.params.global_mode * gamma * k;
+        let uv = blas::dot(&sc.mode, &sc.pmode);
+        if beta > 0.0 && beta.is_finite() && uv > 0.0 {
+            sc.mode_c = beta / (1.0 + beta * uv);
+        }
+    }
+
     fn reset(&mut self) {
         self.len = 0;
         self.head = 0;
@@ -428,8 +508,13 @@ impl<P: Problem> Solver<P> for Lbfgs {
         if self.precond.as_ref().is_none_or(|p| p.n() != n) {
             self.precond = match (p.preconditioner, problem.graph_edges()) {
                 (Some(shift), Some(edges)) => {
-                    let pre =
-                        LaplacianPreconditioner::truncated(n, edges, shift, p.preconditioner_drop);
+                    let pre = LaplacianPreconditioner::biharmonic(
+                        n,
+                        edges,
+                        p.preconditioner_square,
+                        shift,
+                        p.preconditioner_drop,
+                    );
                     if pre.is_none() {
                         return Err(IntegrateError::InvalidParameter {
                             name: "lbfgs preconditioner shift / drop",
@@ -459,6 +544,18 @@ impl<P: Problem> Solver<P> for Lbfgs {
                 r: vec![0.0; n3],
                 pg: vec![0.0; n3],
                 pg_new: vec![0.0; n3],
+                mode: if p.global_mode > 0.0 {
+                    vec![0.0; n3]
+                } else {
+                    Vec::new()
+                },
+                pmode: if p.global_mode > 0.0 {
+                    vec![0.0; n3]
+                } else {
+                    Vec::new()
+                },
+                mode_c: 0.0,
+                since_mode: 0,
             };
         }
         self.xt = state.x.clone();
@@ -495,6 +592,13 @@ impl<P: Problem> Solver<P> for Lbfgs {
                 e.total
             }
         };
+        if self.precond.is_some()
+            && self.params.global_mode > 0.0
+            && (self.scaled.mode_c == 0.0
+                || self.scaled.since_mode >= self.params.global_mode_refresh.max(1))
+        {
+            self.refresh_mode(problem, &state.x);
+        }
         let mut tries = 0;
         let (q, energy) = loop {
             self.direction(vectors_as_flat(&state.grad));
@@ -535,6 +639,7 @@ impl<P: Problem> Solver<P> for Lbfgs {
             let (sy, ss, yy) = blas::pair_stats(q.a, &self.d, g_old, g_new);
             sc.pg_new.copy_from_slice(g_new);
             pre.solve(&mut sc.pg_new);
+
             let (sigma, eta) = (ss.sqrt(), yy.sqrt());
             if sy > 1e-12 * sigma * eta {
                 let i = self.head;
@@ -562,6 +667,7 @@ impl<P: Problem> Solver<P> for Lbfgs {
                 self.len = (self.len + 1).min(m);
             }
             std::mem::swap(&mut sc.pg, &mut sc.pg_new);
+            sc.since_mode += 1;
         } else {
             let m = self.s.len();
             let i = self.head;
@@ -588,5 +694,9 @@ impl<P: Problem> Solver<P> for Lbfgs {
 
     fn terminate(&self, _state: &State<P::Terms>) -> Option<Stop> {
         self.stalled.then_some(Stop::RoundOff)
+    }
+
+    fn preconditioner(&mut self) -> Option<&mut LaplacianPreconditioner> {
+        self.precond.as_mut()
     }
 }

@@ -197,4 +197,7 @@ impl<P: Problem, S: Solver<P> + ?Sized> Solver<P> for Box<S> {
     fn mass(&self) -> Option<f64> {
         (**self).mass()
     }
+    fn preconditioner(&mut self) -> Option<&mut crate::precond::LaplacianPreconditioner> {
+        (**self).preconditioner()
+    }
 }

@@ -198,32 +198,103 @@ impl LaplacianPreconditioner {
     /// for a few per cent more L-BFGS iterations (`docs/model.md`, "Minimisers"). `None`
     /// also when `drop` is negative or not finite.
     pub fn truncated(n: usize, edges: &[[u32; 2]], shift: f64, drop: f64) -> Option<Self> {
-        let valid = shift > 0.0 && shift.is_finite() && drop >= 0.0 && drop.is_finite();
+        Self::biharmonic(n, edges, 0.0, shift, drop)
+    }
+
+    /// P = b L^2 + L + c I (`square` = b >= 0, `shift` = c > 0, both dimensionless), factored
+    /// and thinned as in [`LaplacianPreconditioner::truncated`]; `square = 0` is exactly that
+    /// preconditioner. The L^2 term is the graph analogue of the biharmonic operator of
+    /// bending (Eq 5 penalises differences of neighbouring normals, a fourth-order
+    /// operator on the positions), L the second-order one of stretching and local area; its
+    /// stencil is the 2-ring, so the factor fills more. `None` when an edge names a node
+    /// out of range, `shift` is not positive and finite, or `square` or `drop` is negative
+    /// or not finite.
+    pub fn biharmonic(
+        n: usize,
+        edges: &[[u32; 2]],
+        square: f64,
+        shift: f64,
+        drop: f64,
+    ) -> Option<Self> {
+        let valid = shift > 0.0
+            && shift.is_finite()
+            && drop >= 0.0
+            && drop.is_finite()
+            && square >= 0.0
+            && square.is_finite();
         if !valid || edges.iter().flatten().any(|&v| v as usize >= n) {
             return None;
         }
-        // Off-diagonal entries -1 per edge (repeated edges add up) and the degrees.
+        // The Laplacian: -1 per edge off the diagonal (repeated edges add up), the degrees
+        // on it.
         let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(2 * edges.len());
-        let mut diag = vec![shift; n];
+        let mut degree = vec![0.0; n];
         for &[a, b] in edges {
             if a != b {
                 pairs.push((a, b));
                 pairs.push((b, a));
-                diag[a as usize] += 1.0;
-                diag[b as usize] += 1.0;
+                degree[a as usize] += 1.0;
+                degree[b as usize] += 1.0;
             }
         }
         pairs.sort_unstable();
+        let mut lap: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+        for &(a, b) in &pairs {
+            let list = &mut lap[a as usize];
+            match list.last_mut() {
+                Some((c, w)) if *c == b => *w -= 1.0,
+                _ => list.push((b, -1.0)),
+            }
+        }
+        // P row by row in a dense scratch row: c I + L + b L^2, L^2 = sum_k L_ik L_kj.
+        let mut diag = vec![0.0; n];
         let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
         let mut weight: Vec<Vec<f64>> = vec![Vec::new(); n];
-        for &(a, b) in &pairs {
-            let (list, w) = (&mut adj[a as usize], &mut weight[a as usize]);
-            if list.last() == Some(&b) {
-                *w.last_mut().expect("a weight per neighbour") -= 1.0;
-            } else {
-                list.push(b);
-                w.push(-1.0);
+        let mut dense = vec![0.0f64; n];
+        let mut touched: Vec<u32> = Vec::new();
+        let add = |dense: &mut [f64], touched: &mut Vec<u32>, j: u32, v: f64| {
+            if dense[j as usize] == 0.0 {
+                touched.push(j);
             }
+            dense[j as usize] += v;
+            if dense[j as usize] == 0.0 {
+                // Keep the entry in the pattern with a tiny value rather than lose track.
+                dense[j as usize] = f64::MIN_POSITIVE;
+            }
+        };
+        for i in 0..n {
+            let iu = i as u32;
+            add(&mut dense, &mut touched, iu, shift + degree[i]);
+            for &(j, w) in &lap[i] {
+                add(&mut dense, &mut touched, j, w);
+            }
+            if square > 0.0 {
+                // Row i of L^2: L_ii L_i. + sum_{k ~ i} L_ik L_k.
+                let lii = degree[i];
+                add(&mut dense, &mut touched, iu, square * lii * lii);
+                for &(j, w) in &lap[i] {
+                    add(&mut dense, &mut touched, j, square * lii * w);
+                }
+                for &(k, wik) in &lap[i] {
+                    let k = k as usize;
+                    add(&mut dense, &mut touched, k as u32, square * wik * degree[k]);
+                    for &(j, wkj) in &lap[k] {
+                        add(&mut dense, &mut touched, j, square * wik * wkj);
+                    }
+                }
+            }
+            touched.sort_unstable();
+            for &j in &touched {
+                let v = dense[j as usize];
+                dense[j as usize] = 0.0;
+                if j == iu {
+                    diag[i] = v;
+                } else {
+                    adj[i].push(j);
+                    weight[i].push(v);
+                }
+            }
+            touched.clear();
         }
         let perm = nested_dissection(&adj);
         let mut pos = vec![0u32; n];
@@ -375,6 +446,56 @@ impl LaplacianPreconditioner {
             self.work[i] = [s[0] * d, s[1] * d, s[2] * d];
         }
         // L^T x = z, column by column from the last.
+        for k in (0..n).rev() {
+            let (rows, vals) = (
+                &self.row[self.start[k]..self.start[k + 1]],
+                &self.val[self.start[k]..self.start[k + 1]],
+            );
+            let s = gather(self.work[k], rows, vals, &self.work);
+            let d = self.inv_diag[k];
+            self.work[k] = [s[0] * d, s[1] * d, s[2] * d];
+        }
+        for (w, &v) in self.work.iter().zip(&self.perm) {
+            let v = 3 * v as usize;
+            x[v..v + 3].copy_from_slice(w);
+        }
+    }
+}
+
+impl LaplacianPreconditioner {
+    /// The first half of a solve: with P = Q^T L L^T Q (Q the elimination order),
+    /// x <- L^-1 Q x, three coordinates per node, left in elimination order. With
+    /// [`LaplacianPreconditioner::upper_solve`] it gives the congruence L^-1 Q H Q^T L^-T of
+    /// a matrix H, which has the inertia of H (Sylvester) and the spectrum of P^-1 H.
+    pub fn lower_solve(&mut self, x: &mut [f64]) {
+        let n = self.perm.len();
+        assert_eq!(x.len(), 3 * n, "three coordinates per node");
+        for (w, &v) in self.work.iter_mut().zip(&self.perm) {
+            let v = 3 * v as usize;
+            *w = [x[v], x[v + 1], x[v + 2]];
+        }
+        for i in 0..n {
+            let (cols, vals) = (
+                &self.col[self.row_start[i]..self.row_start[i + 1]],
+                &self.row_val[self.row_start[i]..self.row_start[i + 1]],
+            );
+            let s = gather(self.work[i], cols, vals, &self.work);
+            let d = self.inv_diag[i];
+            self.work[i] = [s[0] * d, s[1] * d, s[2] * d];
+        }
+        for (c, w) in x.chunks_exact_mut(3).zip(&self.work) {
+            c.copy_from_slice(w);
+        }
+    }
+
+    /// The second half of a solve: x <- Q^T L^-T x, from elimination order back to node
+    /// order; `upper_solve(lower_solve(x))` is `solve(x)`.
+    pub fn upper_solve(&mut self, x: &mut [f64]) {
+        let n = self.perm.len();
+        assert_eq!(x.len(), 3 * n, "three coordinates per node");
+        for (w, c) in self.work.iter_mut().zip(x.chunks_exact(3)) {
+            *w = [c[0], c[1], c[2]];
+        }
         for k in (0..n).rev() {
             let (rows, vals) = (
                 &self.row[self.start[k]..self.start[k + 1]],

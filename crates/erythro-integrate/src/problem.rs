@@ -89,6 +89,17 @@ pub trait Problem {
     fn graph_edges(&self) -> Option<&[[u32; 2]]> {
         None
     }
+
+    /// A global stiff mode of the energy at `x`: writes its unit direction (dimensionless,
+    /// 3N components) into `mode` and returns its stiffness `mode.H mode` (N/m), for a
+    /// term whose Hessian is dominated by a rank-one part `k u u^T` spread over the whole
+    /// mesh, which a sparse preconditioner cannot represent (the paper model's global area
+    /// constraint, Eq 7: `K_A / A0 grad A grad A^T`). L-BFGS adds it to its preconditioner
+    /// ([`crate::LbfgsParams::global_mode`]). `None` (the default) when there is none or it
+    /// vanishes at `x`.
+    fn global_mode_into(&mut self, _x: &[Point3<f64>], _mode: &mut [Vector3<f64>]) -> Option<f64> {
+        None
+    }
 }
 
 impl<P: Problem + ?Sized> Problem for &mut P {
@@ -118,6 +129,9 @@ impl<P: Problem + ?Sized> Problem for &mut P {
     }
     fn graph_edges(&self) -> Option<&[[u32; 2]]> {
         (**self).graph_edges()
+    }
+    fn global_mode_into(&mut self, x: &[Point3<f64>], mode: &mut [Vector3<f64>]) -> Option<f64> {
+        (**self).global_mode_into(x, mode)
     }
 }
 
@@ -177,6 +191,9 @@ impl<P: Problem> Problem for Counting<P> {
     }
     fn graph_edges(&self) -> Option<&[[u32; 2]]> {
         self.inner.graph_edges()
+    }
+    fn global_mode_into(&mut self, x: &[Point3<f64>], mode: &mut [Vector3<f64>]) -> Option<f64> {
+        self.inner.global_mode_into(x, mode)
     }
 }
 

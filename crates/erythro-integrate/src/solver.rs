@@ -2,6 +2,7 @@
 
 use crate::error::IntegrateError;
 use crate::executor::Stop;
+use crate::precond::LaplacianPreconditioner;
 use crate::problem::Problem;
 use crate::state::State;
 
@@ -35,6 +36,13 @@ pub trait Solver<P: Problem> {
     /// Mass m per node (kg) of a time stepper, used by the driver for the kinetic energy
     /// and for suggesting a stable dt. `None` for minimisers without a mass.
     fn mass(&self) -> Option<f64> {
+        None
+    }
+
+    /// The method's preconditioner (`plbfgs`), which the driver's saddle probe reuses
+    /// ([`crate::SaddleCheck::preconditioned`]) instead of factoring its own. `None` for
+    /// methods without one.
+    fn preconditioner(&mut self) -> Option<&mut LaplacianPreconditioner> {
         None
     }
 }

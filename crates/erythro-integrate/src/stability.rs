@@ -9,6 +9,7 @@
 
 use crate::error::IntegrateError;
 use crate::perturb::rms_radius;
+use crate::precond::LaplacianPreconditioner;
 use crate::problem::{EvalFailure, Problem, dot, vectors_as_flat, vectors_as_flat_mut};
 use crate::rng::SplitMix64;
 use nalgebra::{DMatrix, Point3, Vector3};
@@ -22,8 +23,11 @@ pub struct Curvature {
     pub lambda_min: f64,
     /// Unit eigenvector (3N components, dimensionless) of `lambda_min`.
     pub min_direction: Vec<Vector3<f64>>,
-    /// Hessian-vector products used (two gradient evaluations each).
+    /// Hessian-vector products used (two gradient evaluations each, or one with
+    /// [`LanczosOptions::forward`]).
     pub n_products: usize,
+    /// Gradient evaluations used.
+    pub n_gradient_evals: usize,
 }
 
 /// Options of the Lanczos estimate.
@@ -36,6 +40,10 @@ pub struct LanczosOptions {
     pub relative_step: f64,
     /// Seed of the random start vector, default 7.
     pub seed: u64,
+    /// Forward differences `(g(x + h v) - g(x)) / h`: one gradient evaluation per product
+    /// (and one at `x`) instead of two, at a truncation error of order h instead of h^2, so
+    /// they want a smaller `relative_step` (the saddle probe uses `1e-7`). Default `false`.
+    pub forward: bool,
 }
 
 impl Default for LanczosOptions {
@@ -44,6 +52,7 @@ impl Default for LanczosOptions {
             steps: 40,
             relative_step: 1e-5,
             seed: 7,
+            forward: false,
         }
     }
 }
@@ -72,12 +81,91 @@ fn hessian_product<P: Problem>(
     Ok(())
 }
 
+/// Writes `H v` into `out` by forward differences from the gradient `g0` at `x`.
+fn hessian_product_forward<P: Problem>(
+    problem: &mut P,
+    x: &[Point3<f64>],
+    g0: &[Vector3<f64>],
+    v: &[Vector3<f64>],
+    h: f64,
+    xp: &mut [Point3<f64>],
+    out: &mut [Vector3<f64>],
+) -> Result<(), EvalFailure> {
+    for ((p, &x), &v) in xp.iter_mut().zip(x).zip(v) {
+        *p = x + v * h;
+    }
+    problem.gradient_into(xp, out)?;
+    for (o, g) in out.iter_mut().zip(g0) {
+        *o = (*o - g) / h;
+    }
+    Ok(())
+}
+
 /// Estimates the extreme Hessian eigenvalues at `x` (m) by Lanczos on finite-difference
 /// Hessian-vector products.
 pub fn curvature<P: Problem>(
     problem: &mut P,
     x: &[Point3<f64>],
     options: &LanczosOptions,
+) -> Result<Curvature, EvalFailure> {
+    lanczos(problem, x, options, None)
+}
+
+/// As [`curvature`], but the Lanczos iteration runs on L^-1 H L^-T, P = L L^T the
+/// preconditioner `pre` ([`LaplacianPreconditioner::lower_solve`]): the same inertia as H
+/// (Sylvester's law), so the same answer to "minimum or saddle", and the spectrum of
+/// P^-1 H, far better conditioned (on fib774 15 steps resolve what 60 plain ones do not).
+/// The returned eigenvalues are the Rayleigh quotients `z.Hz / z.z` (N/m) of H along the
+/// generalised eigenvectors `z = L^-T u` of the extreme Ritz values (two more products), so
+/// `lambda_min` is negative exactly when the preconditioned estimate is, and
+/// `min_direction` is that `z`, normalised.
+pub fn curvature_preconditioned<P: Problem>(
+    problem: &mut P,
+    x: &[Point3<f64>],
+    options: &LanczosOptions,
+    pre: &mut LaplacianPreconditioner,
+) -> Result<Curvature, EvalFailure> {
+    lanczos(problem, x, options, Some(pre))
+}
+
+/// `H z` into `out` for a direction `z` of any length (the difference step is taken along
+/// `z / |z|`); `g0` is the gradient at `x`, used by forward differences.
+#[allow(clippy::too_many_arguments)]
+fn product<P: Problem>(
+    problem: &mut P,
+    x: &[Point3<f64>],
+    g0: &mut [Vector3<f64>],
+    z: &mut [Vector3<f64>],
+    h: f64,
+    forward: bool,
+    xp: &mut [Point3<f64>],
+    out: &mut [Vector3<f64>],
+) -> Result<(), EvalFailure> {
+    let nz = dot(vectors_as_flat(z), vectors_as_flat(z)).sqrt();
+    if !(nz > 0.0 && nz.is_finite()) {
+        out.fill(Vector3::zeros());
+        return Ok(());
+    }
+    for v in z.iter_mut() {
+        *v /= nz;
+    }
+    if forward {
+        hessian_product_forward(problem, x, g0, z, h, xp, out)?;
+    } else {
+        hessian_product(problem, x, z, h, xp, g0, out)?;
+    }
+    for (o, v) in out.iter_mut().zip(z.iter_mut()) {
+        *o *= nz;
+        *v *= nz;
+    }
+    Ok(())
+}
+
+fn lanczos<P: Problem>(
+    problem: &mut P,
+    x: &[Point3<f64>],
+    options: &LanczosOptions,
+    mut pre: Option<&mut LaplacianPreconditioner>,
 ) -> Result<Curvature, EvalFailure> {
     let n = x.len();
     let k = options.steps.clamp(2, 3 * n);
@@ -93,8 +181,34 @@ pub fn curvature<P: Problem>(
     let mut w = vec![Vector3::zeros(); n];
     let mut alpha = Vec::with_capacity(k);
     let mut beta: Vec<f64> = Vec::with_capacity(k);
+    let mut n_evals = 0;
+    if options.forward {
+        problem.gradient_into(x, &mut gp)?;
+        n_evals += 1;
+    }
+    let per_product = if options.forward { 1 } else { 2 };
+    let mut z = vec![Vector3::zeros(); if pre.is_some() { n } else { 0 }];
     for j in 0..k {
-        hessian_product(problem, x, &v, h, &mut xp, &mut gp, &mut w)?;
+        if let Some(pre) = pre.as_deref_mut() {
+            z.copy_from_slice(&v);
+            pre.upper_solve(vectors_as_flat_mut(&mut z));
+            product(
+                problem,
+                x,
+                &mut gp,
+                &mut z,
+                h,
+                options.forward,
+                &mut xp,
+                &mut w,
+            )?;
+            pre.lower_solve(vectors_as_flat_mut(&mut w));
+        } else if options.forward {
+            hessian_product_forward(problem, x, &gp, &v, h, &mut xp, &mut w)?;
+        } else {
+            hessian_product(problem, x, &v, h, &mut xp, &mut gp, &mut w)?;
+        }
+        n_evals += per_product;
         let a = dot(vectors_as_flat(&w), vectors_as_flat(&v));
         alpha.push(a);
         q.push(v.clone());
@@ -161,15 +275,40 @@ pub fn curvature<P: Problem>(
             imax = i;
         }
     }
-    let mut dir = vec![Vector3::zeros(); n];
-    for (j, qj) in q.iter().enumerate().take(m) {
-        let c = eig.eigenvectors[(j, imin)];
-        for (d, qv) in dir.iter_mut().zip(qj) {
-            *d += qv * c;
+    let ritz = |i: usize| {
+        let mut dir = vec![Vector3::zeros(); n];
+        for (j, qj) in q.iter().enumerate().take(m) {
+            let c = eig.eigenvectors[(j, i)];
+            for (d, qv) in dir.iter_mut().zip(qj) {
+                *d += qv * c;
+            }
         }
+        dir
+    };
+    let mut dir = ritz(imin);
+    let (mut lambda_min, mut lambda_max) = (eig.eigenvalues[imin], eig.eigenvalues[imax]);
+    if let Some(pre) = pre {
+        // Back to the original coordinates: z = L^-T u, and H's Rayleigh quotients there.
+        let mut rayleigh = |dir: &mut Vec<Vector3<f64>>| -> Result<f64, EvalFailure> {
+            pre.upper_solve(vectors_as_flat_mut(dir));
+            normalise(dir);
+            product(
+                problem,
+                x,
+                &mut gp,
+                dir,
+                h,
+                options.forward,
+                &mut xp,
+                &mut w,
+            )?;
+            Ok(dot(vectors_as_flat(&w), vectors_as_flat(dir)))
+        };
+        lambda_min = rayleigh(&mut dir)?;
+        lambda_max = rayleigh(&mut ritz(imax))?;
+        n_evals += 2 * per_product;
     }
     normalise(&mut dir);
-    let (lambda_min, lambda_max) = (eig.eigenvalues[imin], eig.eigenvalues[imax]);
     if !(lambda_min.is_finite() && lambda_max.is_finite()) {
         return Err(EvalFailure::NonFinite);
     }
@@ -178,6 +317,7 @@ pub fn curvature<P: Problem>(
         lambda_min,
         min_direction: dir,
         n_products: m,
+        n_gradient_evals: n_evals,
     })
 }
 
