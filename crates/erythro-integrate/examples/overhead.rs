@@ -167,9 +167,9 @@ fn main() {
         if std::env::var("ERY_PPROBE").is_ok() {
             let edges = problem.graph_edges().unwrap().to_vec();
             let n = mesh.n_vertices();
-            for (shift, drop) in [(0.1, 0.0), (0.1, 0.01), (0.01, 0.01), (1.0, 0.01)] {
-                let mut pre = erythro_integrate::precond::LaplacianPreconditioner::truncated(
-                    n, &edges, shift, drop,
+            for (shift, drop, square) in [(0.1, 0.0, 0.0), (0.1, 0.01, 0.0), (0.1, 0.01, 0.1)] {
+                let mut pre = erythro_integrate::precond::LaplacianPreconditioner::biharmonic(
+                    n, &edges, square, shift, drop,
                 )
                 .unwrap();
                 for steps in [8, 10, 15, 20, 30] {
@@ -186,7 +186,7 @@ fn main() {
                     Perturbation::default().apply(&mut x0);
                     let c1 = pc(&mut problem, &x0, &o, &mut pre).unwrap();
                     println!(
-                        "  pprobe shift {shift} drop {drop} steps {steps}: minimum {:.4e} / {:.4e}, sphere {:.4e}, perturbed sphere {:.4e}",
+                        "  pprobe shift {shift} drop {drop} square {square} steps {steps}: minimum {:.4e} / {:.4e}, sphere {:.4e}, perturbed sphere {:.4e}",
                         c.lambda_min, c.lambda_max, c0.lambda_min, c1.lambda_min
                     );
                 }

@@ -94,6 +94,9 @@ impl LbfgsParams {
         Self {
             memory: 30,
             preconditioner: Some(0.1),
+            preconditioner_square: 0.1,
+            global_mode: 2.0,
+            global_mode_refresh: 10,
             ..Self::default()
         }
     }
@@ -431,7 +434,7 @@ impl Lbfgs {
             return;
         };
         let m = sc.s.len();
-        if self.len == 0 || !(k > 0.0 && k.is_finite()) {
+        if !(k > 0.0 && k.is_finite()) {
             return;
         }
         let i0 = (self.head + m - 1) % m;
@@ -449,6 +452,9 @@ impl Lbfgs {
     fn reset(&mut self) {
         self.len = 0;
         self.head = 0;
+        // The mode's coefficient depends on gamma, which the next pair sets anew.
+        self.scaled.mode_c = 0.0;
+        self.scaled.since_mode = usize::MAX;
     }
 }
 
@@ -594,8 +600,8 @@ impl<P: Problem> Solver<P> for Lbfgs {
         };
         if self.precond.is_some()
             && self.params.global_mode > 0.0
-            && (self.scaled.mode_c == 0.0
-                || self.scaled.since_mode >= self.params.global_mode_refresh.max(1))
+            && self.len > 0
+            && self.scaled.since_mode >= self.params.global_mode_refresh.max(1)
         {
             self.refresh_mode(problem, &state.x);
         }
@@ -667,7 +673,7 @@ impl<P: Problem> Solver<P> for Lbfgs {
                 self.len = (self.len + 1).min(m);
             }
             std::mem::swap(&mut sc.pg, &mut sc.pg_new);
-            sc.since_mode += 1;
+            sc.since_mode = sc.since_mode.saturating_add(1);
         } else {
             let m = self.s.len();
             let i = self.head;

@@ -101,7 +101,7 @@ impl Problem for ModelProblem<'_> {
         let term = self.model.term("E_A")?;
         mode.fill(Vector3::zeros());
         let (e, status) = term.energy_and_accumulate_gradient(x, mode, &mut self.ws);
-        if !status.is_ok() || !(e > 0.0 && e.is_finite()) {
+        if !(status.is_ok() && e > 0.0 && e.is_finite()) {
             return None;
         }
         let gg: f64 = mode.iter().map(|v| v.norm_squared()).sum();

@@ -599,6 +599,63 @@ mod tests {
         assert!(LaplacianPreconditioner::truncated(n, &edges, shift, -1.0).is_none());
     }
 
+    /// (b L^2 + L + c I) x, from two applications of the shifted Laplacian.
+    fn apply_biharmonic(n: usize, edges: &[[u32; 2]], b: f64, c: f64, x: &[f64]) -> Vec<f64> {
+        let lx = apply(n, edges, 0.0, x);
+        let llx = apply(n, edges, 0.0, &lx);
+        (0..x.len())
+            .map(|i| b * llx[i] + lx[i] + c * x[i])
+            .collect()
+    }
+
+    #[test]
+    fn the_biharmonic_solve_inverts_its_matrix_and_the_halves_compose() {
+        let (n, edges) = grid(12);
+        let (b, c) = (0.1, 0.1);
+        let mut p = LaplacianPreconditioner::biharmonic(n, &edges, b, c, 0.0).unwrap();
+        let x: Vec<f64> = (0..3 * n)
+            .map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0)
+            .collect();
+        let mut y = apply_biharmonic(n, &edges, b, c, &x);
+        let mut halves = y.clone();
+        p.solve(&mut y);
+        let err = y
+            .iter()
+            .zip(&x)
+            .map(|(u, v)| (u - v).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-10, "{err}");
+        p.lower_solve(&mut halves);
+        p.upper_solve(&mut halves);
+        let err = halves
+            .iter()
+            .zip(&x)
+            .map(|(u, v)| (u - v).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-10, "{err}");
+        // The congruence L^-1 P L^-T is the identity.
+        let mut u = x.clone();
+        p.upper_solve(&mut u);
+        let mut pu = apply_biharmonic(n, &edges, b, c, &u);
+        p.lower_solve(&mut pu);
+        let err = pu
+            .iter()
+            .zip(&x)
+            .map(|(u, v)| (u - v).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-10, "{err}");
+        // b = 0 is the shifted Laplacian; the L^2 stencil fills more.
+        let lap = LaplacianPreconditioner::biharmonic(n, &edges, 0.0, c, 0.0).unwrap();
+        assert_eq!(
+            lap.factor_size(),
+            LaplacianPreconditioner::new(n, &edges, c)
+                .unwrap()
+                .factor_size()
+        );
+        assert!(p.factor_size() > lap.factor_size());
+        assert!(LaplacianPreconditioner::biharmonic(n, &edges, -0.1, c, 0.0).is_none());
+    }
+
     /// A triangulated m x m grid (one diagonal per square).
     fn grid(m: u32) -> (usize, Vec<[u32; 2]>) {
         let id = |i: u32, j: u32| i * m + j;

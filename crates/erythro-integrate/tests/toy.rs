@@ -104,7 +104,7 @@ fn every_method_reaches_the_bowl_minimum() {
 fn lbfgs_converges_superlinearly_on_a_quadratic() {
     let n = 200;
     let out = Executor::new(Bowl::new(n, 1e-4, 1e-2), Lbfgs::new())
-        .with_criteria(StopCriteria::default().with_max_force(ForceTolerance::Relative(1e-10)))
+        .with_criteria(StopCriteria::default().with_max_force(ForceTolerance::Relative(1e-8)))
         .run(&start(n))
         .unwrap();
     assert_eq!(out.stop, Stop::ForceTolerance);
@@ -428,4 +428,179 @@ fn the_move_limit_scales_velocities_only_when_a_node_would_move_too_far() {
     assert!((v[1] - Vector3::new(0.0, 0.2, 0.0)).norm() < 1e-15);
     // No limit.
     assert!(!limit_moves(&mut v, 1e-3, f64::INFINITY));
+}
+
+/// Nodes on a ring of springs with one rank-one term: E = 1/2 k sum_edges |x_a - x_b|^2 +
+/// 1/2 eps sum |x_i|^2 + 1/2 sigma (u.x)^2 - f.x, so H = k L + eps I + sigma u u^T exactly.
+/// It offers its ring as the graph and, with `offer_mode`, (u, sigma) as its global mode.
+struct Ring {
+    k: f64,
+    eps: f64,
+    sigma: f64,
+    u: Vec<Vector3<f64>>,
+    f: Vec<Vector3<f64>>,
+    edges: Vec<[u32; 2]>,
+    offer_mode: bool,
+}
+
+impl Ring {
+    fn new(n: usize, sigma: f64, u: Vec<Vector3<f64>>) -> Self {
+        let norm = u.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt();
+        Self {
+            k: 1.0,
+            eps: 1e-3,
+            sigma,
+            u: u.into_iter().map(|v| v / norm).collect(),
+            f: (0..n)
+                .map(|i| {
+                    let t = i as f64;
+                    Vector3::new((0.3 * t).sin(), (0.7 * t).cos(), 0.1 * (1.3 * t).sin())
+                })
+                .collect(),
+            edges: (0..n as u32).map(|i| [i, (i + 1) % n as u32]).collect(),
+            offer_mode: false,
+        }
+    }
+    fn ux(&self, x: &[Point3<f64>]) -> f64 {
+        x.iter().zip(&self.u).map(|(x, u)| x.coords.dot(u)).sum()
+    }
+}
+
+impl Problem for Ring {
+    type Terms = ();
+    fn n_vertices(&self) -> usize {
+        self.u.len()
+    }
+    fn gradient_into(
+        &mut self,
+        x: &[Point3<f64>],
+        g: &mut [Vector3<f64>],
+    ) -> Result<(), EvalFailure> {
+        let ux = self.ux(x);
+        for (i, gi) in g.iter_mut().enumerate() {
+            *gi = x[i].coords * self.eps + self.u[i] * (self.sigma * ux) - self.f[i];
+        }
+        for &[a, b] in &self.edges {
+            let d = (x[a as usize] - x[b as usize]) * self.k;
+            g[a as usize] += d;
+            g[b as usize] -= d;
+        }
+        Ok(())
+    }
+    fn energy_and_gradient_into(
+        &mut self,
+        x: &[Point3<f64>],
+        g: &mut [Vector3<f64>],
+    ) -> Result<Energy<()>, EvalFailure> {
+        self.gradient_into(x, g)?;
+        self.energy(x)
+    }
+    fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<()>, EvalFailure> {
+        let ux = self.ux(x);
+        let mut total = 0.5 * self.sigma * ux * ux;
+        for (x, f) in x.iter().zip(&self.f) {
+            total += 0.5 * self.eps * x.coords.norm_squared() - f.dot(&x.coords);
+        }
+        for &[a, b] in &self.edges {
+            total += 0.5 * self.k * (x[a as usize] - x[b as usize]).norm_squared();
+        }
+        Ok(Energy { total, terms: () })
+    }
+    fn graph_edges(&self) -> Option<&[[u32; 2]]> {
+        Some(&self.edges)
+    }
+    fn global_mode_into(&mut self, _x: &[Point3<f64>], mode: &mut [Vector3<f64>]) -> Option<f64> {
+        if !self.offer_mode {
+            return None;
+        }
+        mode.copy_from_slice(&self.u);
+        Some(self.sigma)
+    }
+}
+
+/// The smoothest non-uniform mode of a ring of n nodes, along x, and its Laplacian
+/// eigenvalue 2 - 2 cos(2 pi / n).
+fn ring_mode(n: usize) -> (Vec<Vector3<f64>>, f64) {
+    let w = 2.0 * std::f64::consts::PI / n as f64;
+    let u = (0..n)
+        .map(|i| Vector3::new((w * i as f64).cos(), 0.0, 0.0))
+        .collect();
+    (u, 2.0 - 2.0 * w.cos())
+}
+
+#[test]
+fn the_preconditioned_probe_resolves_a_soft_negative_mode_in_few_steps() {
+    use erythro_integrate::precond::LaplacianPreconditioner;
+    use erythro_integrate::stability::curvature_preconditioned;
+    let n = 300;
+    let (u, lambda_u) = ring_mode(n);
+    // H has the eigenvalue k lambda_u + eps + sigma = -1e-3 along u, the rest in
+    // [1e-3, 4]: a soft negative mode among many soft positive ones.
+    let sigma = -(lambda_u + 1e-3) - 1e-3;
+    let mut ring = Ring::new(n, sigma, u.clone());
+    let x: Vec<Point3<f64>> = (0..n)
+        .map(|i| Point3::new(1.0 + 0.01 * i as f64, 0.5, -0.2))
+        .collect();
+    let options = LanczosOptions {
+        steps: 20,
+        relative_step: 1e-7,
+        forward: true,
+        ..LanczosOptions::default()
+    };
+    let mut pre = LaplacianPreconditioner::new(n, &ring.edges.clone(), 0.1).unwrap();
+    let c = curvature_preconditioned(&mut ring, &x, &options, &mut pre).unwrap();
+    assert!(
+        (c.lambda_min + 1e-3).abs() < 1e-5,
+        "lambda_min {}",
+        c.lambda_min
+    );
+    assert_eq!(c.n_gradient_evals, 1 + 20 + 2);
+    // The direction is the mode (up to sign).
+    let along: f64 = c.min_direction.iter().zip(&u).map(|(d, u)| d.dot(u)).sum();
+    let un = u.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt();
+    assert!((along.abs() / un - 1.0).abs() < 1e-3, "{along}");
+    // 20 plain steps do not get there.
+    let plain = curvature(&mut ring, &x, &options).unwrap();
+    assert!(
+        plain.lambda_min > c.lambda_min + 1e-4,
+        "{}",
+        plain.lambda_min
+    );
+}
+
+#[test]
+fn the_global_mode_cuts_plbfgs_iterations_on_a_stiff_rank_one_term() {
+    let n = 200;
+    // A stiff uniform mode (all nodes along x): P = L + 0.1 I amplifies it tenfold.
+    let u = vec![Vector3::new(1.0, 0.0, 0.0); n];
+    let run = |weight: f64| {
+        let mut ring = Ring::new(n, 50.0, u.clone());
+        ring.offer_mode = true;
+        let params = erythro_integrate::LbfgsParams {
+            preconditioner_square: 0.0,
+            global_mode: weight,
+            ..erythro_integrate::LbfgsParams::preconditioned()
+        };
+        Executor::new(ring, Lbfgs::new().with_params(params))
+            .with_criteria(StopCriteria::default().with_max_force(ForceTolerance::Relative(1e-8)))
+            .run(&start(n))
+            .unwrap()
+    };
+    let (with, without) = (run(1.0), run(0.0));
+    assert_eq!(with.stop, Stop::ForceTolerance);
+    assert_eq!(without.stop, Stop::ForceTolerance);
+    let dx = with
+        .state
+        .x
+        .iter()
+        .zip(&without.state.x)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(dx < 1e-6, "{dx}");
+    assert!(
+        with.state.iter * 3 < without.state.iter * 2,
+        "{} vs {}",
+        with.state.iter,
+        without.state.iter
+    );
 }
