@@ -45,7 +45,7 @@ fn sphere_774() -> (TriMesh, &'static str) {
 }
 
 /// The methods timed: every [`Method`] with its defaults (`lbfgs` is plain L-BFGS,
-/// `plbfgs` the graph-Laplacian preconditioned one).
+/// `plbfgs` the preconditioned one: 0.1 L^2 + L + 0.1 I and the global area mode).
 fn variants() -> Vec<(String, Method, MethodSettings)> {
     Method::ALL
         .into_iter()

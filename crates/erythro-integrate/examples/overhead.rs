@@ -3,7 +3,12 @@
 //! initial max |F|, single-threaded, as the `integrate` bench runs it.
 //!
 //! `cargo run --release -p erythro-integrate --example overhead -- <dir> [methods] [repeats]
-//! [plbfgs_memory] [plbfgs_shift] [perturbation_seed] [plbfgs_drop] [plbfgs_square]`
+//! [plbfgs_memory] [plbfgs_shift] [perturbation_seed | none] [plbfgs_drop] [plbfgs_square]`
+//!
+//! Environment knobs for experiments: `ERY_MODE=weight,refresh` sets the plbfgs global mode,
+//! `ERY_KA`, `ERY_KB`, `ERY_KV` override K_A, K_B, K_V; `ERY_PROBE` and `ERY_PPROBE` print
+//! the plain and the preconditioned saddle probe for several step counts at the minimum,
+//! the sphere and the perturbed sphere.
 
 use erythro_energy::{Model, Moduli, Parallelism};
 use erythro_integrate::nalgebra::{Point3, Vector3};
@@ -95,6 +100,9 @@ fn main() {
     let mut moduli = Moduli::paper();
     if let Ok(v) = std::env::var("ERY_KA") {
         moduli.k_area = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("ERY_KB") {
+        moduli.k_b = v.parse().unwrap();
     }
     if let Ok(v) = std::env::var("ERY_KV") {
         moduli.k_v = v.parse().unwrap();

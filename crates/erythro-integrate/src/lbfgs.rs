@@ -8,10 +8,11 @@
 //! this one allocates nothing after `init`. The numbers are in `docs/model.md`.
 //!
 //! With [`LbfgsParams::preconditioner`] (method `plbfgs`) the initial inverse Hessian of the
-//! two-loop recursion is `gamma P^-1`, P the
-//! shifted graph Laplacian of the mesh ([`crate::precond`]), with `gamma = s.y / y.P^-1 y`;
-//! `P^-1 y` of each pair is kept (one solve per accepted step), so the recursion itself needs
-//! no solve. Its pairs are stored normalised in single precision and swept in fused,
+//! two-loop recursion is `gamma P_k^-1`, P = b L^2 + L + c I over the mesh graph
+//! ([`crate::precond`]) plus, by Sherman-Morrison, the problem's global stiff mode
+//! ([`Problem::global_mode_into`], [`LbfgsParams::global_mode`]), with
+//! `gamma = s.y / y.P_k^-1 y`; `P^-1 y` of each pair is kept (one solve per accepted step), so
+//! the recursion itself needs no solve. Its pairs are stored normalised in single precision and swept in fused,
 //! vectorised passes (`blas.rs`), which halves the memory traffic that bounds the
 //! recursion. `None` (the default, method `lbfgs`) gives plain L-BFGS, in double precision
 //! with a running-sum dot product, bit for bit as before these changes.
@@ -87,9 +88,10 @@ impl Default for LbfgsParams {
 }
 
 impl LbfgsParams {
-    /// The parameters of `plbfgs`: the graph-Laplacian preconditioner with shift 0.1, its
-    /// factor thinned at drop tolerance 0.01, and memory 30 (the fastest of the measured
-    /// combinations, `docs/model.md`, "Minimisers").
+    /// The parameters of `plbfgs`: the preconditioner P = 0.1 L^2 + L + 0.1 I, its factor
+    /// thinned at drop tolerance 0.01, the global mode at weight 2 refreshed every 10 steps,
+    /// and memory 30 (the fastest of the measured combinations, `docs/model.md`,
+    /// "Minimisers": 327 steps and 39.5 ms on fib774).
     pub fn preconditioned() -> Self {
         Self {
             memory: 30,

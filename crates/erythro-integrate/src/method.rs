@@ -35,8 +35,9 @@ pub enum Method {
     Fire2,
     /// L-BFGS with a strong Wolfe line search (`lbfgs`).
     Lbfgs,
-    /// L-BFGS preconditioned by the shifted graph Laplacian of the mesh (`plbfgs`), the
-    /// fastest method here (see `docs/model.md`, "Minimisers").
+    /// L-BFGS preconditioned by `0.1 L^2 + L + 0.1 I` over the mesh graph and the problem's
+    /// global stiff mode (`plbfgs`, [`LbfgsParams::preconditioned`]), the fastest method here
+    /// (see `docs/model.md`, "Minimisers").
     Plbfgs,
 }
 

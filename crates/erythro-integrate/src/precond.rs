@@ -1,5 +1,6 @@
-//! A graph-Laplacian preconditioner for L-BFGS: P = L + c I over the mesh edges, factored
-//! once by a sparse Cholesky in nested-dissection order, optionally thinned.
+//! A graph-Laplacian preconditioner for L-BFGS: P = L + c I (or b L^2 + L + c I) over the
+//! mesh edges, factored once by a sparse Cholesky in nested-dissection order, optionally
+//! thinned.
 //!
 //! The membrane's stiffness is local (stretching and local area couple neighbouring nodes),
 //! so its Hessian is spectrally close to a multiple of the graph Laplacian L plus the soft
