@@ -320,6 +320,9 @@ impl LaplacianPreconditioner {
         let mut val = vec![0.0; row.len()];
         let mut inv_diag = vec![0.0; n];
         let mut x = vec![0.0f64; n];
+        // next[j]: where column j's entry in the current row k sits. Rows are visited in
+        // increasing order and each column's rows are sorted, so it only moves forward.
+        let mut next = start[..n].to_vec();
         for k in 0..n {
             let v = perm[k] as usize;
             x[k] = diag[v];
@@ -331,10 +334,12 @@ impl LaplacianPreconditioner {
             }
             for &j in &row_cols[k] {
                 let j = j as usize;
-                let (rows, vals) = (&row[start[j]..start[j + 1]], &val[start[j]..start[j + 1]]);
-                let at = rows.partition_point(|&i| (i as usize) < k);
-                let lkj = vals[at];
-                for (&i, &lij) in rows[at..].iter().zip(&vals[at..]) {
+                let at = next[j];
+                next[j] += 1;
+                debug_assert_eq!(row[at] as usize, k);
+                let lkj = val[at];
+                let end = start[j + 1];
+                for (&i, &lij) in row[at..end].iter().zip(&val[at..end]) {
                     x[i as usize] -= lij * lkj;
                 }
             }
