@@ -91,7 +91,7 @@ impl LbfgsParams {
     /// The parameters of `plbfgs`: the preconditioner P = 0.1 L^2 + L + 0.1 I, its factor
     /// thinned at drop tolerance 0.01, the global mode at weight 2 refreshed every 10 steps,
     /// and memory 30 (the fastest of the measured combinations, `docs/model.md`,
-    /// "Minimisers": 327 steps and 39.5 ms on fib774).
+    /// "Minimisers": 327 steps and 38.6 ms on fib774).
     pub fn preconditioned() -> Self {
         Self {
             memory: 30,
