@@ -42,11 +42,11 @@ pub const GRADIENT_TOLERANCE: f64 = 1e-6;
 /// than 20,000 iterations at 10,242 nodes; at 1e-5 the measures are within 0.2 % of the
 /// state after 20,000 iterations, far below the differences between meshes).
 pub const CONVERGENCE_TOLERANCE: f64 = 1e-5;
-/// Method of the convergence runs: the `paper` scene's own (plain L-BFGS). The
-/// preconditioned `plbfgs` reaches the same shapes (within 0.1 %) but was not faster at
-/// 10,242 nodes (9,966 iterations, 69 s against 34,977 and 60 s, measured on the shared
-/// 2-core machine).
-pub const CONVERGENCE_METHOD: &str = "lbfgs";
+/// Method of the convergence runs: the preconditioned `plbfgs`. It reaches the shapes of
+/// the `paper` scene's own plain L-BFGS within 0.2 % (h_centre at 10,242 nodes 1.3775
+/// against 1.3753 um) in less than half the time (12,853 iterations and 24 s against
+/// 31,361 and 44 s at 10,242 nodes).
+pub const CONVERGENCE_METHOD: &str = "plbfgs";
 /// dt (s) of the shortened paper-dynamics run.
 pub const SHORT_DT: f64 = 4e-3;
 
