@@ -13,67 +13,6 @@ fn reduce(acc: [f64; LANES]) -> f64 {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
 }
 
-/// `a . b` over the common length.
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0; LANES];
-    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(a, b)| a * b)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..LANES {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    reduce(acc) + tail
-}
-
-/// `d <- d + alpha x`, then returns `z . d` (the new `d`), in one sweep.
-pub(crate) fn axpy_dot(d: &mut [f64], alpha: f64, x: &[f64], z: &[f64]) -> f64 {
-    let n = d.len();
-    assert!(x.len() == n && z.len() == n);
-    let mut acc = [0.0; LANES];
-    let split = n - n % LANES;
-    let (dh, dt) = d.split_at_mut(split);
-    for ((dc, xc), zc) in dh
-        .chunks_exact_mut(LANES)
-        .zip(x.chunks_exact(LANES))
-        .zip(z.chunks_exact(LANES))
-    {
-        // Fixed-size arrays, the update stored before the products are summed: this is
-        // the shape LLVM turns into packed instructions without lane shuffles.
-        let dc: &mut [f64; LANES] = dc.try_into().expect("a full chunk");
-        let xc: &[f64; LANES] = xc.try_into().expect("a full chunk");
-        let zc: &[f64; LANES] = zc.try_into().expect("a full chunk");
-        let mut v = [0.0; LANES];
-        for k in 0..LANES {
-            v[k] = dc[k] + alpha * xc[k];
-        }
-        *dc = v;
-        for k in 0..LANES {
-            acc[k] += zc[k] * v[k];
-        }
-    }
-    let mut tail = 0.0;
-    for ((dv, xv), zv) in dt.iter_mut().zip(&x[split..]).zip(&z[split..]) {
-        *dv += alpha * xv;
-        tail += zv * *dv;
-    }
-    reduce(acc) + tail
-}
-
-/// `d <- d + alpha x`.
-pub(crate) fn axpy(d: &mut [f64], alpha: f64, x: &[f64]) {
-    for (d, x) in d.iter_mut().zip(x) {
-        *d += alpha * x;
-    }
-}
-
 /// `(s.y, s.s, y.y)` of the L-BFGS pair `s = a d`, `y = g1 - g0`, without storing it.
 pub(crate) fn pair_stats(a: f64, d: &[f64], g0: &[f64], g1: &[f64]) -> (f64, f64, f64) {
     let n = d.len();
@@ -109,62 +48,6 @@ const LANES32: usize = 16;
 
 fn reduce32(acc: [f32; LANES32]) -> f32 {
     acc.iter().sum()
-}
-
-/// `a . b` in single precision.
-pub(crate) fn dot32(a: &[f32], b: &[f32]) -> f32 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0f32; LANES32];
-    let (ca, cb) = (a.chunks_exact(LANES32), b.chunks_exact(LANES32));
-    let tail: f32 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(a, b)| a * b)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..LANES32 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    reduce32(acc) + tail
-}
-
-/// `d <- d + alpha x`, then returns `z . d` (the new `d`), in one sweep, in single
-/// precision.
-pub(crate) fn axpy_dot32(d: &mut [f32], alpha: f32, x: &[f32], z: &[f32]) -> f32 {
-    let n = d.len();
-    assert!(x.len() == n && z.len() == n);
-    let mut acc = [0.0f32; LANES32];
-    let split = n - n % LANES32;
-    let (dh, dt) = d.split_at_mut(split);
-    for ((dc, xc), zc) in dh
-        .chunks_exact_mut(LANES32)
-        .zip(x.chunks_exact(LANES32))
-        .zip(z.chunks_exact(LANES32))
-    {
-        // Fixed-size arrays, the update stored before the products are summed: this is
-        // the shape LLVM turns into packed instructions without lane shuffles.
-        let dc: &mut [f32; LANES32] = dc.try_into().expect("a full chunk");
-        let xc: &[f32; LANES32] = xc.try_into().expect("a full chunk");
-        let zc: &[f32; LANES32] = zc.try_into().expect("a full chunk");
-        let mut v = [0.0f32; LANES32];
-        for k in 0..LANES32 {
-            v[k] = dc[k] + alpha * xc[k];
-        }
-        *dc = v;
-        for k in 0..LANES32 {
-            acc[k] += zc[k] * v[k];
-        }
-    }
-    let mut tail = 0.0;
-    for ((dv, xv), zv) in dt.iter_mut().zip(&x[split..]).zip(&z[split..]) {
-        let v = *dv + alpha * xv;
-        *dv = v;
-        tail += zv * v;
-    }
-    reduce32(acc) + tail
 }
 
 /// `q <- q + alpha y` and `r <- r + alpha w`, then returns `z . q` (the new `q`), in one
@@ -223,12 +106,84 @@ pub(crate) fn axpy2_dot32(
     reduce32(acc) + tail
 }
 
-/// `d <- d + alpha x` in single precision.
-pub(crate) fn axpy32(d: &mut [f32], alpha: f32, x: &[f32]) {
-    for (d, x) in d.iter_mut().zip(x) {
-        *d += alpha * x;
-    }
+/// The dot product, the fused update-and-dot and the update of one float type, with its
+/// number of partial sums and their reduction.
+macro_rules! level1 {
+    ($t:ty, $lanes:expr, $reduce:ident, $dot:ident, $axpy_dot:ident, $axpy:ident, $prec:literal) => {
+        #[doc = concat!("`a . b` over the common length", $prec, ".")]
+        pub(crate) fn $dot(a: &[$t], b: &[$t]) -> $t {
+            let n = a.len().min(b.len());
+            let (a, b) = (&a[..n], &b[..n]);
+            let mut acc: [$t; $lanes] = [0.0; $lanes];
+            let (ca, cb) = (a.chunks_exact($lanes), b.chunks_exact($lanes));
+            let tail: $t = ca
+                .remainder()
+                .iter()
+                .zip(cb.remainder())
+                .map(|(a, b)| a * b)
+                .sum();
+            for (x, y) in ca.zip(cb) {
+                for k in 0..$lanes {
+                    acc[k] += x[k] * y[k];
+                }
+            }
+            $reduce(acc) + tail
+        }
+
+        #[doc = concat!("`d <- d + alpha x`, then returns `z . d` (the new `d`), in one sweep", $prec, ".")]
+        pub(crate) fn $axpy_dot(d: &mut [$t], alpha: $t, x: &[$t], z: &[$t]) -> $t {
+            let n = d.len();
+            assert!(x.len() == n && z.len() == n);
+            let mut acc: [$t; $lanes] = [0.0; $lanes];
+            let split = n - n % $lanes;
+            let (dh, dt) = d.split_at_mut(split);
+            for ((dc, xc), zc) in dh
+                .chunks_exact_mut($lanes)
+                .zip(x.chunks_exact($lanes))
+                .zip(z.chunks_exact($lanes))
+            {
+                // Fixed-size arrays, the update stored before the products are summed: this
+                // is the shape LLVM turns into packed instructions without lane shuffles.
+                let dc: &mut [$t; $lanes] = dc.try_into().expect("a full chunk");
+                let xc: &[$t; $lanes] = xc.try_into().expect("a full chunk");
+                let zc: &[$t; $lanes] = zc.try_into().expect("a full chunk");
+                let mut v: [$t; $lanes] = [0.0; $lanes];
+                for k in 0..$lanes {
+                    v[k] = dc[k] + alpha * xc[k];
+                }
+                *dc = v;
+                for k in 0..$lanes {
+                    acc[k] += zc[k] * v[k];
+                }
+            }
+            let mut tail = 0.0;
+            for ((dv, xv), zv) in dt.iter_mut().zip(&x[split..]).zip(&z[split..]) {
+                let v = *dv + alpha * xv;
+                *dv = v;
+                tail += zv * v;
+            }
+            $reduce(acc) + tail
+        }
+
+        #[doc = concat!("`d <- d + alpha x`", $prec, ".")]
+        pub(crate) fn $axpy(d: &mut [$t], alpha: $t, x: &[$t]) {
+            for (d, x) in d.iter_mut().zip(x) {
+                *d += alpha * x;
+            }
+        }
+    };
 }
+
+level1!(f64, LANES, reduce, dot, axpy_dot, axpy, "");
+level1!(
+    f32,
+    LANES32,
+    reduce32,
+    dot32,
+    axpy_dot32,
+    axpy32,
+    ", in single precision"
+);
 
 #[cfg(test)]
 mod tests {
