@@ -435,36 +435,10 @@ impl LaplacianPreconditioner {
 
     /// x <- P^-1 x for a flat vector of 3 coordinates per node.
     pub fn solve(&mut self, x: &mut [f64]) {
-        let n = self.perm.len();
-        assert_eq!(x.len(), 3 * n, "three coordinates per node");
-        for (w, &v) in self.work.iter_mut().zip(&self.perm) {
-            let v = 3 * v as usize;
-            *w = [x[v], x[v + 1], x[v + 2]];
-        }
-        // L z = b, row by row.
-        for i in 0..n {
-            let (cols, vals) = (
-                &self.col[self.row_start[i]..self.row_start[i + 1]],
-                &self.row_val[self.row_start[i]..self.row_start[i + 1]],
-            );
-            let s = gather(self.work[i], cols, vals, &self.work);
-            let d = self.inv_diag[i];
-            self.work[i] = [s[0] * d, s[1] * d, s[2] * d];
-        }
-        // L^T x = z, column by column from the last.
-        for k in (0..n).rev() {
-            let (rows, vals) = (
-                &self.row[self.start[k]..self.start[k + 1]],
-                &self.val[self.start[k]..self.start[k + 1]],
-            );
-            let s = gather(self.work[k], rows, vals, &self.work);
-            let d = self.inv_diag[k];
-            self.work[k] = [s[0] * d, s[1] * d, s[2] * d];
-        }
-        for (w, &v) in self.work.iter().zip(&self.perm) {
-            let v = 3 * v as usize;
-            x[v..v + 3].copy_from_slice(w);
-        }
+        self.load_permuted(x);
+        self.forward();
+        self.backward();
+        self.store_permuted(x);
     }
 }
 
@@ -474,21 +448,8 @@ impl LaplacianPreconditioner {
     /// [`LaplacianPreconditioner::upper_solve`] it gives the congruence L^-1 Q H Q^T L^-T of
     /// a matrix H, which has the inertia of H (Sylvester) and the spectrum of P^-1 H.
     pub fn lower_solve(&mut self, x: &mut [f64]) {
-        let n = self.perm.len();
-        assert_eq!(x.len(), 3 * n, "three coordinates per node");
-        for (w, &v) in self.work.iter_mut().zip(&self.perm) {
-            let v = 3 * v as usize;
-            *w = [x[v], x[v + 1], x[v + 2]];
-        }
-        for i in 0..n {
-            let (cols, vals) = (
-                &self.col[self.row_start[i]..self.row_start[i + 1]],
-                &self.row_val[self.row_start[i]..self.row_start[i + 1]],
-            );
-            let s = gather(self.work[i], cols, vals, &self.work);
-            let d = self.inv_diag[i];
-            self.work[i] = [s[0] * d, s[1] * d, s[2] * d];
-        }
+        self.load_permuted(x);
+        self.forward();
         for (c, w) in x.chunks_exact_mut(3).zip(&self.work) {
             c.copy_from_slice(w);
         }
@@ -497,12 +458,47 @@ impl LaplacianPreconditioner {
     /// The second half of a solve: x <- Q^T L^-T x, from elimination order back to node
     /// order; `upper_solve(lower_solve(x))` is `solve(x)`.
     pub fn upper_solve(&mut self, x: &mut [f64]) {
-        let n = self.perm.len();
-        assert_eq!(x.len(), 3 * n, "three coordinates per node");
+        assert_eq!(x.len(), 3 * self.perm.len(), "three coordinates per node");
         for (w, c) in self.work.iter_mut().zip(x.chunks_exact(3)) {
             *w = [c[0], c[1], c[2]];
         }
-        for k in (0..n).rev() {
+        self.backward();
+        self.store_permuted(x);
+    }
+
+    /// `work` <- Q x: the right-hand side in elimination order.
+    fn load_permuted(&mut self, x: &[f64]) {
+        assert_eq!(x.len(), 3 * self.perm.len(), "three coordinates per node");
+        for (w, &v) in self.work.iter_mut().zip(&self.perm) {
+            let v = 3 * v as usize;
+            *w = [x[v], x[v + 1], x[v + 2]];
+        }
+    }
+
+    /// x <- Q^T `work`: back to node order.
+    fn store_permuted(&self, x: &mut [f64]) {
+        for (w, &v) in self.work.iter().zip(&self.perm) {
+            let v = 3 * v as usize;
+            x[v..v + 3].copy_from_slice(w);
+        }
+    }
+
+    /// `work` <- L^-1 `work` (L z = b, row by row).
+    fn forward(&mut self) {
+        for i in 0..self.perm.len() {
+            let (cols, vals) = (
+                &self.col[self.row_start[i]..self.row_start[i + 1]],
+                &self.row_val[self.row_start[i]..self.row_start[i + 1]],
+            );
+            let s = gather(self.work[i], cols, vals, &self.work);
+            let d = self.inv_diag[i];
+            self.work[i] = [s[0] * d, s[1] * d, s[2] * d];
+        }
+    }
+
+    /// `work` <- L^-T `work` (L^T x = z, column by column from the last).
+    fn backward(&mut self) {
+        for k in (0..self.perm.len()).rev() {
             let (rows, vals) = (
                 &self.row[self.start[k]..self.start[k + 1]],
                 &self.val[self.start[k]..self.start[k + 1]],
@@ -510,10 +506,6 @@ impl LaplacianPreconditioner {
             let s = gather(self.work[k], rows, vals, &self.work);
             let d = self.inv_diag[k];
             self.work[k] = [s[0] * d, s[1] * d, s[2] * d];
-        }
-        for (w, &v) in self.work.iter().zip(&self.perm) {
-            let v = 3 * v as usize;
-            x[v..v + 3].copy_from_slice(w);
         }
     }
 }
