@@ -127,14 +127,6 @@ impl Problem for Bowl {
         }
         Ok(())
     }
-    fn energy_and_gradient_into(
-        &mut self,
-        x: &[Point3<f64>],
-        g: &mut [Vector3<f64>],
-    ) -> Result<Energy<()>, EvalFailure> {
-        self.gradient_into(x, g)?;
-        self.energy(x)
-    }
     fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<()>, EvalFailure> {
         let total = x
             .iter()

@@ -25,10 +25,6 @@
 //!         for (g, x) in g.iter_mut().zip(x) { *g = x.coords * self.k; }
 //!         Ok(())
 //!     }
-//!     fn energy_and_gradient_into(&mut self, x: &[Point3<f64>], g: &mut [Vector3<f64>]) -> Result<Energy<()>, EvalFailure> {
-//!         self.gradient_into(x, g)?;
-//!         self.energy(x)
-//!     }
 //!     fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<()>, EvalFailure> {
 //!         let total = x.iter().map(|x| 0.5 * self.k * x.coords.norm_squared()).sum();
 //!         Ok(Energy { total, terms: () })

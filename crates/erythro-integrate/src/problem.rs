@@ -66,12 +66,16 @@ pub trait Problem {
         grad: &mut [Vector3<f64>],
     ) -> Result<(), EvalFailure>;
 
-    /// The energy at `x` and its gradient, written into `grad`.
+    /// The energy at `x` and its gradient, written into `grad`. The default evaluates the
+    /// two separately; override it when one pass can share work between them.
     fn energy_and_gradient_into(
         &mut self,
         x: &[Point3<f64>],
         grad: &mut [Vector3<f64>],
-    ) -> Result<Energy<Self::Terms>, EvalFailure>;
+    ) -> Result<Energy<Self::Terms>, EvalFailure> {
+        self.gradient_into(x, grad)?;
+        self.energy(x)
+    }
 
     /// The energy at `x`.
     fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<Self::Terms>, EvalFailure>;

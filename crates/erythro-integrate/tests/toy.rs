@@ -42,14 +42,6 @@ impl Problem for Bowl {
         }
         Ok(())
     }
-    fn energy_and_gradient_into(
-        &mut self,
-        x: &[Point3<f64>],
-        g: &mut [Vector3<f64>],
-    ) -> Result<Energy<()>, EvalFailure> {
-        self.gradient_into(x, g)?;
-        self.energy(x)
-    }
     fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<()>, EvalFailure> {
         let total = x
             .iter()
@@ -262,14 +254,6 @@ impl Problem for Saddle {
         g[0] = Vector3::new(a * p.x, -b * p.y + c * p.y.powi(3), a * p.z);
         g[1] = x[1].coords * a;
         Ok(())
-    }
-    fn energy_and_gradient_into(
-        &mut self,
-        x: &[Point3<f64>],
-        g: &mut [Vector3<f64>],
-    ) -> Result<Energy<()>, EvalFailure> {
-        self.gradient_into(x, g)?;
-        self.energy(x)
     }
     fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<()>, EvalFailure> {
         let (a, b, c) = (1e-4, 1e-6, 1e6);
@@ -486,14 +470,6 @@ impl Problem for Ring {
             g[b as usize] -= d;
         }
         Ok(())
-    }
-    fn energy_and_gradient_into(
-        &mut self,
-        x: &[Point3<f64>],
-        g: &mut [Vector3<f64>],
-    ) -> Result<Energy<()>, EvalFailure> {
-        self.gradient_into(x, g)?;
-        self.energy(x)
     }
     fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<()>, EvalFailure> {
         let ux = self.ux(x);
