@@ -6,21 +6,12 @@
 //! The settle time is the first model time after which max|F| stays below 1e-3 of its start
 //! and E - E_end stays below 1e-4 of E_start - E_end.
 
+mod common;
+
 use erythro_energy::{Model, Moduli};
-use erythro_integrate::nalgebra::Point3;
 use erythro_integrate::{
     Dynamics, Executor, History, ModelProblem, PAPER_MASS, Perturbation, StopCriteria, TimeStep,
 };
-use erythro_mesh::TriMesh;
-
-fn read_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
-        .collect()
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -32,15 +23,7 @@ fn main() {
         .map(|g| g.parse().unwrap())
         .collect();
     let t_end: f64 = args.get(3).map_or(300.0, |s| s.parse().unwrap());
-    let x: Vec<Point3<f64>> = read_rows(&dir.join("nodes.txt"))
-        .into_iter()
-        .map(|r| Point3::new(r[0], r[1], r[2]))
-        .collect();
-    let f: Vec<[u32; 3]> = read_rows(&dir.join("faces.txt"))
-        .into_iter()
-        .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
-        .collect();
-    let mesh = TriMesh::new(x, f).expect("valid mesh");
+    let mesh = common::read_sphere(dir);
     let model = Model::new(&mesh, Moduli::paper()).expect("model");
     println!("gamma (1/s) | dt (s) | settle time (s) | E_end (J) | max|F|_end / max|F|_0");
     for gamma in gammas {

@@ -10,6 +10,8 @@
 //! the plain and the preconditioned saddle probe for several step counts at the minimum,
 //! the sphere and the perturbed sphere.
 
+mod common;
+
 use erythro_energy::{Model, Moduli, Parallelism};
 use erythro_integrate::nalgebra::{Point3, Vector3};
 use erythro_integrate::stability::curvature;
@@ -17,17 +19,8 @@ use erythro_integrate::{
     Energy, EvalFailure, Executor, ForceTolerance, Method, MethodSettings, ModelProblem,
     Perturbation, Problem, SaddleCheck, StopCriteria,
 };
-use erythro_mesh::{TriMesh, measure};
+use erythro_mesh::measure;
 use std::time::{Duration, Instant};
-
-fn read_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
-        .collect()
-}
 
 /// A problem that adds up the time spent in its evaluations.
 struct Timed<P> {
@@ -88,15 +81,7 @@ fn main() {
         None => vec![Method::Plbfgs, Method::Lbfgs, Method::Fire],
     };
     let repeats: usize = args.get(3).map_or(5, |s| s.parse().unwrap());
-    let x: Vec<Point3<f64>> = read_rows(&dir.join("nodes.txt"))
-        .into_iter()
-        .map(|r| Point3::new(r[0], r[1], r[2]))
-        .collect();
-    let f: Vec<[u32; 3]> = read_rows(&dir.join("faces.txt"))
-        .into_iter()
-        .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
-        .collect();
-    let mesh = TriMesh::new(x, f).expect("valid mesh");
+    let mesh = common::read_sphere(dir);
     let mut moduli = Moduli::paper();
     if let Ok(v) = std::env::var("ERY_KA") {
         moduli.k_area = v.parse().unwrap();

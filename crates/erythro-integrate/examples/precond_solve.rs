@@ -2,10 +2,10 @@
 //!
 //! `cargo run --release -p erythro-integrate --example precond_solve -- <dir> [shift] [drop] [square]`
 
+mod common;
+
 use erythro_energy::{Model, Moduli};
-use erythro_integrate::nalgebra::Point3;
 use erythro_integrate::precond::LaplacianPreconditioner;
-use erythro_mesh::TriMesh;
 use std::time::Instant;
 
 fn main() {
@@ -17,23 +17,7 @@ fn main() {
     let shift: f64 = args.get(2).map_or(0.1, |s| s.parse().unwrap());
     let drop: f64 = args.get(3).map_or(0.01, |s| s.parse().unwrap());
     let square: f64 = args.get(4).map_or(0.0, |s| s.parse().unwrap());
-    let rows = |name: &str| -> Vec<Vec<f64>> {
-        std::fs::read_to_string(dir.join(name))
-            .unwrap_or_else(|e| panic!("{name}: {e}"))
-            .lines()
-            .filter(|l| !l.trim().is_empty())
-            .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
-            .collect()
-    };
-    let x: Vec<Point3<f64>> = rows("nodes.txt")
-        .into_iter()
-        .map(|r| Point3::new(r[0], r[1], r[2]))
-        .collect();
-    let f: Vec<[u32; 3]> = rows("faces.txt")
-        .into_iter()
-        .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
-        .collect();
-    let mesh = TriMesh::new(x, f).expect("valid mesh");
+    let mesh = common::read_sphere(&dir);
     let model = Model::new(&mesh, Moduli::paper()).expect("model");
     let edges: Vec<[u32; 2]> = model.edges().collect();
     let t = Instant::now();

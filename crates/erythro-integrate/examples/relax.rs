@@ -4,23 +4,15 @@
 //! `cargo run --release -p erythro-integrate --example relax -- <dir> [rel_tol] [methods] [lbfgs_memory]`
 //! (`<dir>` may be `geodesic:M` for a generated class-I geodesic sphere of radius 3.27 um).
 
+mod common;
+
 use erythro_energy::{Model, Moduli};
-use erythro_integrate::nalgebra::Point3;
 use erythro_integrate::{
     Executor, ForceTolerance, Method, MethodSettings, ModelProblem, Perturbation, SaddleCheck,
     StopCriteria,
 };
-use erythro_mesh::{TriMesh, measure};
+use erythro_mesh::measure;
 use std::time::Instant;
-
-fn read_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
-        .collect()
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -32,17 +24,7 @@ fn main() {
     };
     let mesh = match dir.to_str().and_then(|d| d.strip_prefix("geodesic:")) {
         Some(m) => erythro_mesh::generate::geodesic(m.parse().unwrap(), 0, 3.27e-6).unwrap(),
-        None => {
-            let x: Vec<Point3<f64>> = read_rows(&dir.join("nodes.txt"))
-                .into_iter()
-                .map(|r| Point3::new(r[0], r[1], r[2]))
-                .collect();
-            let f: Vec<[u32; 3]> = read_rows(&dir.join("faces.txt"))
-                .into_iter()
-                .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
-                .collect();
-            TriMesh::new(x, f).expect("valid mesh")
-        }
+        None => common::read_sphere(dir),
     };
     let model = Model::new(&mesh, Moduli::paper()).expect("model");
     println!(
