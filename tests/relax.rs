@@ -295,22 +295,35 @@ fn an_over_large_step_is_caught_and_reported() {
         "{text}"
     );
     // The suggestion works: the same run at the suggested step goes through.
-    let settings = MethodSettings::paper().with_dt(TimeStep::Fixed(suggested));
-    let mut history = History::default();
-    let out = Executor::new(ModelProblem::new(&model), Method::Verlet.solver(&settings))
-        .with_criteria(
-            StopCriteria::default()
-                .without_max_force()
-                .with_max_time(2.0),
-        )
-        .with_perturbation(Some(Perturbation::default()))
-        .with_observer(&mut history, 50)
-        .run(mesh.positions())
-        .unwrap();
-    assert_eq!(out.stop, Stop::ModelTime);
+    let history = verlet_history(&model, &mesh, suggested, 2.0, 50);
     let first = history.samples.first().unwrap();
     let last = history.samples.last().unwrap();
     assert!(last.energy.total + last.kinetic < first.energy.total + first.kinetic);
+}
+
+/// Damped Verlet at a fixed `dt` (s) from the perturbed `mesh` to model time `t_end` (s),
+/// sampled every `stride` steps; the run must reach `t_end`.
+fn verlet_history(
+    model: &Model,
+    mesh: &TriMesh,
+    dt: f64,
+    t_end: f64,
+    stride: u64,
+) -> History<TermEnergies> {
+    let settings = MethodSettings::paper().with_dt(TimeStep::Fixed(dt));
+    let mut history = History::default();
+    let out = Executor::new(ModelProblem::new(model), Method::Verlet.solver(&settings))
+        .with_criteria(
+            StopCriteria::default()
+                .without_max_force()
+                .with_max_time(t_end),
+        )
+        .with_perturbation(Some(Perturbation::default()))
+        .with_observer(&mut history, stride)
+        .run(mesh.positions())
+        .unwrap();
+    assert_eq!(out.stop, Stop::ModelTime);
+    history
 }
 
 /// The physiological scene's moduli: the volume penalty K_V = 2000 N/m^2 pulls the sphere
@@ -350,19 +363,7 @@ fn an_unstable_run_suggests_a_dt_below_the_one_that_failed() {
     assert!(suggested <= 0.5 * dt, "{suggested:e} vs the failed {dt:e}");
     assert!(hint.contains("max_move"), "{err}");
     // The suggestion is stable: at it (with the default move limit) the run dissipates.
-    let settings = MethodSettings::paper().with_dt(TimeStep::Fixed(suggested));
-    let mut history = History::default();
-    let out = Executor::new(ModelProblem::new(&model), Method::Verlet.solver(&settings))
-        .with_criteria(
-            StopCriteria::default()
-                .without_max_force()
-                .with_max_time(0.5),
-        )
-        .with_perturbation(Some(Perturbation::default()))
-        .with_observer(&mut history, 20)
-        .run(mesh.positions())
-        .unwrap();
-    assert_eq!(out.stop, Stop::ModelTime);
+    let history = verlet_history(&model, &mesh, suggested, 0.5, 20);
     let mech: Vec<f64> = history
         .samples
         .iter()
