@@ -88,14 +88,14 @@ pub(crate) struct Rec(V4);
 pub(crate) struct Prepared {
     pub n_vertices: usize,
     n_faces: usize,
-    n_edges: usize,
     /// Per face: corners, side edges and neighbours.
     faces: Vec<FaceTopo>,
     /// Reference face areas A_n0 (m^2) and their inverses; 0 for ghosts.
     a0: Vec<f64>,
     inv_a0: Vec<f64>,
-    /// Edge ends (a < b); ghosts are (0, 0).
-    edge_v: Vec<[u32; 2]>,
+    /// The mesh edges `[a, b]` (a < b) in topology order, unpadded (the passes need only
+    /// the faces on each side).
+    edges: Vec<[u32; 2]>,
     /// Faces on the two sides; f2 = f1 on a boundary edge, (0, 0) for ghosts.
     edge_f: Vec<[u32; 2]>,
     /// Rest lengths L0 (m); 0 for ghosts.
@@ -146,13 +146,11 @@ impl Prepared {
         let (nf_pad, ne_pad) = (padded(nf), padded(ne));
         let zero_slot = ne_pad as u32;
 
-        let mut edge_v = vec![[0u32; 2]; ne_pad];
         let mut edge_f = vec![[0u32; 2]; ne_pad];
         let mut l0 = vec![0.0; ne_pad];
         let mut interior = vec![0.0; ne_pad];
         let mut share = vec![0.0; ne_pad];
-        for (e, (&ab, &[f1, f2])) in topo.edges().iter().zip(topo.edge_faces()).enumerate() {
-            edge_v[e] = ab;
+        for (e, &[f1, f2]) in topo.edge_faces().iter().enumerate() {
             l0[e] = reference.edge_lengths()[e];
             if f2 == NO_FACE {
                 edge_f[e] = [f1, f1];
@@ -200,11 +198,10 @@ impl Prepared {
         Self {
             n_vertices: mesh.n_vertices(),
             n_faces: nf,
-            n_edges: ne,
             faces,
             a0,
             inv_a0,
-            edge_v,
+            edges: topo.edges().to_vec(),
             edge_f,
             l0,
             interior,
@@ -217,7 +214,7 @@ impl Prepared {
 
     /// The mesh edges `[a, b]`, a < b, in topology order.
     pub fn edges(&self) -> &[[u32; 2]] {
-        &self.edge_v[..self.n_edges]
+        &self.edges
     }
 }
 
@@ -281,7 +278,7 @@ impl Workspace {
     }
 
     fn fit(&mut self, prep: &Prepared, parallel: bool) {
-        let (nf, ne, nv) = (prep.faces.len(), prep.edge_v.len(), prep.n_vertices);
+        let (nf, ne, nv) = (prep.faces.len(), prep.edge_f.len(), prep.n_vertices);
         if self.x4.len() != nv {
             self.x4 = vec![Rec::default(); nv];
         }
@@ -713,7 +710,7 @@ pub(crate) fn evaluate(
     let needs_faces = k.needs_faces();
     let needs_edges = k.needs_edges();
     let nf = prep.faces.len();
-    let ne = prep.edge_v.len();
+    let ne = prep.edge_f.len();
     let np = ws.partials.len();
 
     for (q, p) in ws.x4.iter_mut().zip(x) {
