@@ -427,12 +427,6 @@ impl LaplacianPreconditioner {
         self.val.len() + self.inv_diag.len()
     }
 
-    /// The same as [`LaplacianPreconditioner::factor_size`] (the name from when the factor
-    /// was an envelope).
-    pub fn envelope_size(&self) -> usize {
-        self.factor_size()
-    }
-
     /// x <- P^-1 x for a flat vector of 3 coordinates per node.
     pub fn solve(&mut self, x: &mut [f64]) {
         self.load_permuted(x);
