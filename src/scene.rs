@@ -356,10 +356,10 @@ impl Scene {
                 ));
             }
         }
-        if let Some(u) = &self.mesh.unit {
-            if !matches!(u.as_str(), "m" | "mm" | "um") {
-                return Err(bad("mesh.unit", u, "the unit must be m, mm or um"));
-            }
+        if let Some(u) = &self.mesh.unit
+            && !matches!(u.as_str(), "m" | "mm" | "um")
+        {
+            return Err(bad("mesh.unit", u, "the unit must be m, mm or um"));
         }
         let me = &self.method;
         if me.name.parse::<erythro_integrate::Method>().is_err() {
@@ -374,20 +374,20 @@ impl Scene {
             ));
         }
         for (key, v) in [("method.mass", me.mass), ("method.dt", me.dt)] {
-            if let Some(v) = v {
-                if !v.is_finite() || v <= 0.0 {
-                    return Err(bad(key, &v, "must be finite and > 0"));
-                }
+            if let Some(v) = v
+                && (!v.is_finite() || v <= 0.0)
+            {
+                return Err(bad(key, &v, "must be finite and > 0"));
             }
         }
         for (key, v) in [
             ("method.damping", me.damping),
             ("method.perturbation", me.perturbation),
         ] {
-            if let Some(v) = v {
-                if !v.is_finite() || v < 0.0 {
-                    return Err(bad(key, &v, "must be finite and >= 0"));
-                }
+            if let Some(v) = v
+                && (!v.is_finite() || v < 0.0)
+            {
+                return Err(bad(key, &v, "must be finite and >= 0"));
             }
         }
         if me.memory == Some(0) {
@@ -404,10 +404,10 @@ impl Scene {
             ("stop.energy_change", s.energy_change),
             ("stop.max_time", s.max_time),
         ] {
-            if let Some(v) = v {
-                if !v.is_finite() || v <= 0.0 {
-                    return Err(bad(key, &v, "must be finite and > 0"));
-                }
+            if let Some(v) = v
+                && (!v.is_finite() || v <= 0.0)
+            {
+                return Err(bad(key, &v, "must be finite and > 0"));
             }
         }
         if s.max_steps == 0 {

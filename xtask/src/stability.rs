@@ -151,8 +151,8 @@ fn relax(c: Relax) -> Report {
                 ),
                 Err(e) => format!("{s} after {steps} steps; shape not measurable: {e}"),
             };
-            if let Ok(sh) = &shape {
-                if ![
+            if let Ok(sh) = &shape
+                && ![
                     sh.diameter,
                     sh.thickness_max,
                     sh.aspect_ratio,
@@ -161,13 +161,12 @@ fn relax(c: Relax) -> Report {
                 ]
                 .iter()
                 .all(|v| v.is_finite())
-                {
-                    return Report {
-                        verdict: Verdict::NonFinite(detail("shape")),
-                        stable: Some(true),
-                        steps,
-                    };
-                }
+            {
+                return Report {
+                    verdict: Verdict::NonFinite(detail("shape")),
+                    stable: Some(true),
+                    steps,
+                };
             }
             let name = stop_name(out.stop);
             let verdict = match out.stop {

@@ -46,9 +46,9 @@ mod status;
 pub mod terms;
 
 pub use error::EnergyError;
-#[doc(hidden)]
-pub use kernel::force_baseline;
 pub use kernel::{DEGENERATE_SIN2, FOLD_TOLERANCE, Workspace};
+#[doc(hidden)]
+pub use kernel::{active_isa, force_avx2, force_baseline};
 pub use model::{Model, PARALLEL_THRESHOLD, Parallelism};
 pub use moduli::Moduli;
 pub use reference::ReferenceState;

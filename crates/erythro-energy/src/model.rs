@@ -50,7 +50,8 @@ pub enum Parallelism {
 /// let mut grad = vec![Vector3::zeros(); model.n_vertices()];
 /// let ev = model.energy_and_gradient_into(mesh.positions(), &mut grad, &mut ws);
 /// assert!(ev.status.is_ok());
-/// assert_eq!(ev.energies.e_s, 0.0); // the mesh is its own reference
+/// // The mesh is its own reference: no stretching, to round-off.
+/// assert!(ev.energies.e_s < 1e-20 * ev.energies.e_b);
 /// assert!(ev.energies.e_b > 0.0);
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
@@ -99,15 +100,14 @@ impl Model {
             });
         }
         let state = ReferenceState::from_mesh(reference);
-        if moduli.k_local > 0.0 {
-            if let Some((face, &area)) = state
+        if moduli.k_local > 0.0
+            && let Some((face, &area)) = state
                 .face_areas()
                 .iter()
                 .enumerate()
                 .find(|&(_, &a)| !(a > 0.0 && a.is_finite()))
-            {
-                return Err(EnergyError::DegenerateReferenceFace { face, area });
-            }
+        {
+            return Err(EnergyError::DegenerateReferenceFace { face, area });
         }
         let prep = Arc::new(Prepared::new(mesh, state));
         Ok(Self::build(prep, moduli, Parallelism::Auto))

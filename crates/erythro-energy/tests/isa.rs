@@ -1,18 +1,32 @@
-//! The AVX2 passes of the kernel against the baseline-ISA passes: the same energies,
-//! gradients and status to round-off, on meshes whose face and edge counts are not
-//! multiples of the block size, term by term, serial and parallel.
+//! The kernel compiled for each instruction set this CPU has (AVX-512, AVX2) against the
+//! portable build: the same energies, gradients and status to round-off, on meshes whose
+//! face and vertex counts are not multiples of the block size, term by term, serial and
+//! parallel.
 //!
-//! Its own test binary, because `force_baseline` switches the whole process.
+//! Its own test binary, because `force_baseline` and `force_avx2` switch the whole process.
 
 mod common;
 
 use common::{R, icosphere, open_cap, perturbed};
-use erythro_energy::{Model, Moduli, Parallelism, Status, force_baseline};
+use erythro_energy::{Model, Moduli, Parallelism, Status, active_isa, force_avx2, force_baseline};
 use erythro_mesh::generate::uniform_sphere;
 use erythro_mesh::nalgebra::{Point3, Vector3};
 
 /// Per-term energies (J), status and gradient (J/m) of one evaluation.
 type Outcome = (Vec<(&'static str, f64)>, Status, Vec<Vector3<f64>>);
+
+/// The vector builds to compare with the portable one: the best the CPU has, and at most
+/// AVX2 (on a CPU without them, these run the portable code and the test is trivial).
+const VECTOR: [fn(); 2] = [|| force_baseline(false), || force_avx2(true)];
+
+/// `evaluate` with the instruction sets that `select` allows, and the one that ran.
+fn under(select: fn(), model: &Model, x: &[Point3<f64>]) -> (&'static str, Outcome) {
+    select();
+    let isa = active_isa();
+    let outcome = evaluate(model, x);
+    force_baseline(false);
+    (isa, outcome)
+}
 
 fn evaluate(model: &Model, x: &[Point3<f64>]) -> Outcome {
     let mut ws = model.workspace();
@@ -31,10 +45,10 @@ fn evaluate(model: &Model, x: &[Point3<f64>]) -> Outcome {
 }
 
 #[test]
-fn avx2_and_baseline_passes_agree() {
-    // 775 nodes: 1546 faces and 2319 edges, so the last blocks hold ghosts; and an open cap,
+fn vector_and_baseline_passes_agree() {
+    // 777 nodes: 1550 faces, so the last face and vertex blocks hold ghosts; and an open cap,
     // whose boundary edges have one face each.
-    for mesh in [uniform_sphere(775, R).unwrap(), open_cap(&icosphere(2, R))] {
+    for mesh in [uniform_sphere(777, R).unwrap(), open_cap(&icosphere(2, R))] {
         agree_on(&mesh);
     }
 }
@@ -65,35 +79,37 @@ fn agree_on(mesh: &erythro_mesh::TriMesh) {
     for (name, moduli) in cases {
         for par in [Parallelism::Serial, Parallelism::Parallel] {
             let model = Model::new(mesh, moduli).unwrap().with_parallelism(par);
-            force_baseline(true);
-            let (ea, sa, ga) = evaluate(&model, &x);
-            force_baseline(false);
-            let (eb, sb, gb) = evaluate(&model, &x);
+            let (base, (ea, sa, ga)) = under(|| force_baseline(true), &model, &x);
+            assert_eq!(base, "baseline");
             assert_eq!(sa, Status::Ok, "{name} {par:?}");
-            assert_eq!(sa, sb, "{name} {par:?}");
-            for ((term, a), (_, b)) in ea.iter().zip(&eb) {
+            for select in VECTOR {
+                let (isa, (eb, sb, gb)) = under(select, &model, &x);
+                let name = format!("{name} {isa}");
+                assert_eq!(sa, sb, "{name} {par:?}");
+                for ((term, a), (_, b)) in ea.iter().zip(&eb) {
+                    assert!(
+                        (a - b).abs() <= 1e-12 * a.abs(),
+                        "{name} {par:?} {term}: {a:e} vs {b:e}"
+                    );
+                }
+                let scale = ga.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                assert!(scale > 0.0, "{name}");
+                let err = ga
+                    .iter()
+                    .zip(&gb)
+                    .map(|(p, q)| (p - q).norm())
+                    .fold(0.0, f64::max);
                 assert!(
-                    (a - b).abs() <= 1e-12 * a.abs(),
-                    "{name} {par:?} {term}: {a:e} vs {b:e}"
+                    err <= 1e-12 * scale,
+                    "{name} {par:?}: gradients differ by {err:e} of {scale:e}"
                 );
             }
-            let scale = ga.iter().map(|v| v.norm()).fold(0.0, f64::max);
-            assert!(scale > 0.0, "{name}");
-            let err = ga
-                .iter()
-                .zip(&gb)
-                .map(|(p, q)| (p - q).norm())
-                .fold(0.0, f64::max);
-            assert!(
-                err <= 1e-12 * scale,
-                "{name} {par:?}: gradients differ by {err:e} of {scale:e}"
-            );
         }
     }
 }
 
 #[test]
-fn both_paths_report_the_same_failures() {
+fn every_build_reports_the_same_failures() {
     let mesh = uniform_sphere(101, R).unwrap();
     let model = Model::new(&mesh, Moduli::paper()).unwrap();
     // A face collapsed onto a line, and a NaN coordinate.
@@ -102,12 +118,23 @@ fn both_paths_report_the_same_failures() {
     flat[c as usize] = flat[a as usize] + (flat[b as usize] - flat[a as usize]) * 0.5;
     let mut nan = mesh.positions().to_vec();
     nan[5].x = f64::NAN;
-    for x in [flat, nan] {
-        force_baseline(true);
-        let (_, sa, _) = evaluate(&model, &x);
-        force_baseline(false);
-        let (_, sb, _) = evaluate(&model, &x);
+    // The two tips of a hinge moved onto each other fold it flat.
+    let hinge = mesh.topology().hinges()[12];
+    let mut folded = mesh.positions().to_vec();
+    folded[hinge.l as usize] = folded[hinge.k as usize];
+    for x in [flat, nan, folded] {
+        let (_, (_, sa, _)) = under(|| force_baseline(true), &model, &x);
         assert!(!sa.is_ok(), "{sa:?}");
-        assert_eq!(sa, sb);
+        for select in VECTOR {
+            let (isa, (_, sb, _)) = under(select, &model, &x);
+            // The same failure at the same place; a fold's cosine to round-off.
+            match (sa, sb) {
+                (
+                    Status::FoldedHinge { hinge: h, cos: c },
+                    Status::FoldedHinge { hinge: k, cos: d },
+                ) => assert!(h == k && (c - d).abs() <= 1e-12, "{isa}: {sa:?} vs {sb:?}"),
+                _ => assert_eq!(sa, sb, "{isa}"),
+            }
+        }
     }
 }

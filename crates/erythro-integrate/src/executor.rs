@@ -402,16 +402,17 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
                 return Ok(Some(Stop::ForceTolerance));
             }
         }
-        if let Some(tol) = c.energy_change {
-            if state.iter % c.energy_stride == 0 && state.iter > 0 {
-                let e = self.ensure_energy(state)?.total + state.kinetic_energy();
-                if let Some(prev) = *last_energy {
-                    if (e - prev).abs() <= tol * e.abs() {
-                        return Ok(Some(Stop::EnergyChange));
-                    }
-                }
-                *last_energy = Some(e);
+        if let Some(tol) = c.energy_change
+            && state.iter % c.energy_stride == 0
+            && state.iter > 0
+        {
+            let e = self.ensure_energy(state)?.total + state.kinetic_energy();
+            if let Some(prev) = *last_energy
+                && (e - prev).abs() <= tol * e.abs()
+            {
+                return Ok(Some(Stop::EnergyChange));
             }
+            *last_energy = Some(e);
         }
         if state.iter >= c.max_steps {
             return Ok(Some(Stop::MaxSteps));
@@ -491,10 +492,10 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
         // Verlet limits at the start and at the last good state.
         let mut limits = [f64::INFINITY; 2];
         for (x, limit) in [start, last_good].into_iter().zip(&mut limits) {
-            if let Ok(c) = curvature(&mut self.problem, x, &LanczosOptions::default()) {
-                if c.lambda_max > 0.0 {
-                    *limit = verlet_limit(c.lambda_max, m);
-                }
+            if let Ok(c) = curvature(&mut self.problem, x, &LanczosOptions::default())
+                && c.lambda_max > 0.0
+            {
+                *limit = verlet_limit(c.lambda_max, m);
             }
         }
         best = best.min(0.5 * limits[0].min(limits[1]));
@@ -603,10 +604,11 @@ fn escape<P: Problem>(
             for ((t, x), d) in trial.iter_mut().zip(&state.x).zip(u) {
                 *t = x + d * (sign * s);
             }
-            if let Ok(e) = problem.energy(&trial) {
-                if e.total < e0 && best.is_none_or(|(_, b)| e.total < b) {
-                    best = Some((sign * s, e.total));
-                }
+            if let Ok(e) = problem.energy(&trial)
+                && e.total < e0
+                && best.is_none_or(|(_, b)| e.total < b)
+            {
+                best = Some((sign * s, e.total));
             }
         }
         if best.is_some() {

@@ -774,15 +774,15 @@ impl MeshObject {
                     found: b.n_vertices_per_element as i64,
                 });
             }
-            if let Some(wanted) = &options.entities {
-                if b.entities.is_empty() {
-                    return Err(ComsolError::NoTriangles {
-                        line: b.line,
-                        detail: format!(
-                            "entities {wanted:?} were selected, but the tri block has no geometric entity indices"
-                        ),
-                    });
-                }
+            if let Some(wanted) = &options.entities
+                && b.entities.is_empty()
+            {
+                return Err(ComsolError::NoTriangles {
+                    line: b.line,
+                    detail: format!(
+                        "entities {wanted:?} were selected, but the tri block has no geometric entity indices"
+                    ),
+                });
             }
             for (e, tri) in b.elements.chunks_exact(3).enumerate() {
                 let keep = match &options.entities {

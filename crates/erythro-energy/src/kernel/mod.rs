@@ -1,36 +1,40 @@
-//! The fused evaluation kernel: every enabled term in three passes over flat, padded arrays.
+//! The fused evaluation kernel: every enabled term in three passes over blocks of eight.
 //!
 //! The chain rule runs through each face's unnormalised normal N_f = (b - a) x (c - a):
 //! bending, both area terms and the volume term depend on the positions only through the
-//! N_f (and, for bending and volume, the edge lengths and z), so their gradients are first
-//! gathered into one vector W_f = dE/dN_f per face and then turned into corner gradients
-//! with two cross products. Stretching and the bending prefactor depend on the edge length
-//! L_e; their gradient s_e (x_a - x_b) with s_e = (dE/dL_e) / L_e is handed to the faces
-//! too (each of an edge's two faces adds half of it, from the side vectors it has anyway),
-//! so that only the face pass scatters into the gradient.
+//! N_f (and, for bending and volume, the side lengths and z), so their gradients are
+//! gathered into one vector W_f = dE/dN_f per face and turned into corner gradients with
+//! two cross products. Stretching and the bending prefactor depend on the edge length
+//! L_e; their gradient s_e (x_a - x_b) with s_e = (dE/dL_e) / L_e comes from the side
+//! vectors the face has anyway.
 //!
-//! - Pass 1 (faces): normals, areas, prism-volume pieces and the local-area energy.
-//! - Pass 2 (edges): stretching, the bending energy, s_e and dE_B/d(n1.n2) per edge.
-//! - Pass 3 (faces): W_f, the corner gradients and the edges' share, added per corner.
+//! Every edge is handled by the faces on its two sides, each with half its energy: a face
+//! needs only its neighbours' normals to finish its own gradient, so no pass works per
+//! edge and no pass scatters.
 //!
-//! Layout, for speed (`docs/model.md`, "Kernel"): positions, normals and gradients are
-//! copied into 32-byte `[x, y, z, pad]` records so that one vector load fetches a point;
-//! faces and edges are padded to blocks of [`LANES`] with zero-geometry ghosts. On x86-64
-//! each pass exists twice: the portable code here, and AVX2 + FMA code in `avx2`, chosen
-//! at run time when the CPU has those features. The two agree to round-off (tested in
-//! `tests/isa.rs`).
+//! - Pass 1 (faces): normals, side vectors and lengths, areas, prism-volume pieces and the
+//!   local-area energy.
+//! - Pass 2 (faces): the neighbours' normals, the bending and stretching energy of the
+//!   three sides, W_f, and the gradient each corner receives from the face.
+//! - Pass 3 (vertices): each vertex adds the corner gradients of its faces.
 //!
-//! The parallel path runs the same passes on contiguous block ranges, each range adding
-//! into its own gradient buffer, then sums the buffers per vertex.
+//! Layout, for speed (`docs/model.md`, "Kernel"): faces and vertices are processed in
+//! blocks of [`W`] = 8 lanes, structure of arrays within a block, with zero-geometry ghosts
+//! padding the last block. The passes are written once on [`lanes::F8`] values and
+//! compiled per instruction set: AVX-512 or AVX2 with FMA where the CPU has them, portable
+//! code otherwise (`lanes`); the variants agree to round-off (tested in `tests/isa.rs`).
+//!
+//! The parallel path runs the same passes on contiguous block ranges.
 
 use crate::reference::ReferenceState;
 use crate::status::{Evaluation, Status, TermEnergies};
 use erythro_mesh::nalgebra::{Point3, Vector3};
 use erythro_mesh::{NO_FACE, TriMesh};
+use lanes::{Baseline, F8, Isa, W};
 use rayon::prelude::*;
+use std::ops::{Add, Mul, Sub};
 
-#[cfg(target_arch = "x86_64")]
-mod avx2;
+mod lanes;
 
 /// A hinge with n1.n2 at or below `-1 + FOLD_TOLERANCE` is folded (Status::FoldedHinge).
 ///
@@ -42,171 +46,164 @@ pub const FOLD_TOLERANCE: f64 = 1e-6;
 /// at corner a), dimensionless; its normal is then treated as zero.
 pub const DEGENERATE_SIN2: f64 = 1e-24;
 
-/// Faces and edges are processed in blocks of this many (the f64 lanes of an AVX2 register).
-const LANES: usize = 4;
+/// Three coordinates of eight lanes.
+type V3 = [F8; 3];
 
-/// A point or vector as `[x, y, z, pad]`: one aligned 32-byte load.
-type V4 = [f64; 4];
+/// f64 entries of one face block of unit normals in [`Workspace`] (3 x 8).
+const NRM_STRIDE: usize = 3 * W;
+/// f64 entries of one face block of corner gradients (3 corners x 3 x 8).
+const CORNER_STRIDE: usize = 9 * W;
 
-#[inline(always)]
-fn sub(a: V4, b: V4) -> V4 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
-}
-
-#[inline(always)]
-fn add(a: V4, b: V4) -> V4 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
-}
-
-#[inline(always)]
-fn scale(a: V4, s: f64) -> V4 {
-    [a[0] * s, a[1] * s, a[2] * s, a[3] * s]
-}
-
-#[inline(always)]
-fn cross(a: V4, b: V4) -> V4 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-        0.0,
-    ]
-}
-
-#[inline(always)]
-fn dot3(a: V4, b: V4) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-/// 32-byte aligned record, so that a load never splits a cache line.
-#[derive(Debug, Clone, Copy, Default)]
-#[repr(C, align(32))]
-pub(crate) struct Rec(V4);
-
-/// Topology and reference state in flat arrays, padded to whole blocks, built once per model.
+/// Topology and reference state in blocks of eight, built once per model.
 #[derive(Debug)]
 pub(crate) struct Prepared {
     pub n_vertices: usize,
     n_faces: usize,
-    /// Per face: corners, side edges and neighbours.
-    faces: Vec<FaceTopo>,
+    /// Per face block and corner: 3 v, the index of the corner's x in the flat positions;
+    /// ghosts name vertex 0.
+    corners: Vec<[[u32; W]; 3]>,
+    /// The mesh face in each slot of the kernel's face order, and the slot of each face.
+    face_of_slot: Vec<u32>,
+    slot_of_face: Vec<u32>,
+    /// Per face block and side (v0,v1), (v1,v2), (v2,v0): where the normal of the face
+    /// across the side starts in the flat normals (the face itself on a boundary side and
+    /// for ghosts).
+    nb: Vec<[[u32; W]; 3]>,
+    /// Per face block and side: the rest length L0 (m), 1 for an interior side (a hinge)
+    /// and 0 otherwise, and the share of the edge's stretching the face takes (1/2 inside,
+    /// 1 on the boundary, 0 for ghosts).
+    l0: Vec<V3>,
+    interior: Vec<V3>,
+    share: Vec<V3>,
     /// Reference face areas A_n0 (m^2) and their inverses; 0 for ghosts.
-    a0: Vec<f64>,
-    inv_a0: Vec<f64>,
-    /// The mesh edges `[a, b]` (a < b) in topology order, unpadded (the passes need only
-    /// the faces on each side).
+    a0: Vec<F8>,
+    /// 0 for a face, +inf for a ghost: lifts ghosts out of the degenerate-face test.
+    ghost: Vec<F8>,
+    inv_a0: Vec<F8>,
+    /// Per vertex block, its slots: the corners of the faces around its eight vertices,
+    /// as offsets into the flat corner gradients; padding names the zero block.
+    slots: Vec<[u32; W]>,
+    /// Slots of vertex block `j`: `slots[slot_start[j]..slot_start[j + 1]]`.
+    slot_start: Vec<u32>,
+    /// The mesh edges `[a, b]` (a < b) in topology order, and the faces on their sides.
     edges: Vec<[u32; 2]>,
-    /// Faces on the two sides; f2 = f1 on a boundary edge, (0, 0) for ghosts.
-    edge_f: Vec<[u32; 2]>,
-    /// Rest lengths L0 (m); 0 for ghosts.
-    l0: Vec<f64>,
-    /// 1 for an interior edge (a hinge), 0 on the boundary and for ghosts.
-    interior: Vec<f64>,
-    /// Share of s_e each adjacent face adds: 1/2 inside, 1 on the boundary.
-    share: Vec<f64>,
-    /// Where pass 1 leaves each edge's squared length: the slot of a side of its first face
-    /// in the workspace's `side_l2` (see [`side_slot`]); ghosts name the zero block.
-    edge_side: Vec<u32>,
+    edge_faces: Vec<[u32; 2]>,
     pub hinge_of_edge: Vec<u32>,
     pub reference: ReferenceState,
 }
 
-/// Connectivity of one face.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct FaceTopo {
-    /// Corners, CCW; ghosts are (0, 0, 0).
-    v: [u32; 3],
-    /// Edges of the sides (v0,v1), (v1,v2), (v2,v0); ghosts name the always-zero block.
-    e: [u32; 3],
-    /// Slot of the face across each side; the face itself on a boundary side (and ghosts).
-    nb: [u32; 3],
+/// The order in which the kernel visits the faces (`order[slot]` is a mesh face) and its
+/// inverse: sorted by their smallest vertex, so that neighbouring faces of a vertex-ordered
+/// mesh sit in nearby blocks.
+fn face_order(mesh: &TriMesh) -> (Vec<u32>, Vec<u32>) {
+    let mut order: Vec<u32> = (0..mesh.n_faces() as u32).collect();
+    order.sort_by_key(|&f| {
+        let mut v = mesh.faces()[f as usize];
+        v.sort_unstable();
+        v
+    });
+    let mut slot_of = vec![0u32; order.len()];
+    for (s, &f) in order.iter().enumerate() {
+        slot_of[f as usize] = s as u32;
+    }
+    (order, slot_of)
 }
 
-/// Lanes of an edge's record in [`Workspace`]'s `hinges`.
-const H_DEDC: usize = 0;
-const H_CD: usize = 1;
-const H_S: usize = 2;
-
-fn padded(n: usize) -> usize {
-    n.div_ceil(LANES) * LANES
-}
-
-/// Slot of side `k` of face `f` in `side_l2`: per block of four faces, the four faces'
-/// side 0, then their side 1, then their side 2, so that pass 1 stores three vectors.
-/// Sides are (v0,v1), (v1,v2), (v2,v0).
-fn side_slot(f: usize, k: usize) -> usize {
-    (f / LANES) * 3 * LANES + k * LANES + f % LANES
+/// Offset of lane `f % W` of block `f / W` in a blocked array of `stride` f64 per block.
+fn lane_offset(f: usize, stride: usize) -> u32 {
+    ((f / W) * stride + f % W) as u32
 }
 
 impl Prepared {
     pub fn new(mesh: &TriMesh, reference: ReferenceState) -> Self {
         let topo = mesh.topology();
-        let nf = mesh.n_faces();
-        let ne = topo.edges().len();
-        let (nf_pad, ne_pad) = (padded(nf), padded(ne));
-        let zero_slot = ne_pad as u32;
-
-        let mut edge_f = vec![[0u32; 2]; ne_pad];
-        let mut l0 = vec![0.0; ne_pad];
-        let mut interior = vec![0.0; ne_pad];
-        let mut share = vec![0.0; ne_pad];
-        for (e, &[f1, f2]) in topo.edge_faces().iter().enumerate() {
-            l0[e] = reference.edge_lengths()[e];
-            if f2 == NO_FACE {
-                edge_f[e] = [f1, f1];
-                share[e] = 1.0;
-            } else {
-                edge_f[e] = [f1, f2];
-                interior[e] = 1.0;
-                share[e] = 0.5;
+        let (nv, nf) = (mesh.n_vertices(), mesh.n_faces());
+        let nfb = nf.div_ceil(W);
+        let mut corners = vec![[[0u32; W]; 3]; nfb];
+        let mut nb = vec![[[0u32; W]; 3]; nfb];
+        let mut l0 = vec![[F8::ZERO; 3]; nfb];
+        let mut interior = vec![[F8::ZERO; 3]; nfb];
+        let mut share = vec![[F8::ZERO; 3]; nfb];
+        let mut a0 = vec![F8::ZERO; nfb];
+        let mut inv_a0 = vec![F8::ZERO; nfb];
+        let mut ghost = vec![F8::splat(f64::INFINITY); nfb];
+        let (order, slot_of) = face_order(mesh);
+        for f in 0..nfb * W {
+            let (b, l) = (f / W, f % W);
+            for side in &mut nb[b] {
+                side[l] = lane_offset(f, NRM_STRIDE);
             }
-        }
-
-        let mut faces: Vec<FaceTopo> = (0..nf_pad as u32)
-            .map(|j| FaceTopo {
-                v: [0; 3],
-                e: [zero_slot; 3],
-                nb: [j; 3],
-            })
-            .collect();
-        let mut a0 = vec![0.0; nf_pad];
-        let mut inv_a0 = vec![0.0; nf_pad];
-        for (f, (&v, &es)) in mesh.faces().iter().zip(topo.face_edges()).enumerate() {
-            faces[f] = FaceTopo {
-                v,
-                e: es,
-                nb: es.map(|ei| {
-                    let [f1, f2] = edge_f[ei as usize];
-                    if f1 == f as u32 { f2 } else { f1 }
-                }),
+            let Some(&mf) = order.get(f) else {
+                continue;
             };
-            a0[f] = reference.face_areas()[f];
-            inv_a0[f] = 1.0 / a0[f];
-        }
-        let mut edge_side = vec![(3 * nf_pad) as u32; ne_pad];
-        for (f, es) in topo.face_edges().iter().enumerate() {
-            for (k, &e) in es.iter().enumerate() {
-                if edge_f[e as usize][0] == f as u32 {
-                    edge_side[e as usize] = side_slot(f, k) as u32;
+            let mf = mf as usize;
+            let v = mesh.faces()[mf];
+            let es = topo.face_edges()[mf];
+            for k in 0..3 {
+                corners[b][k][l] = 3 * v[k];
+                let e = es[k] as usize;
+                let [f1, f2] = topo.edge_faces()[e];
+                l0[b][k].0[l] = reference.edge_lengths()[e];
+                if f2 == NO_FACE {
+                    share[b][k].0[l] = 1.0;
+                } else {
+                    let other = if f1 as usize == mf { f2 } else { f1 };
+                    nb[b][k][l] = lane_offset(slot_of[other as usize] as usize, NRM_STRIDE);
+                    interior[b][k].0[l] = 1.0;
+                    share[b][k].0[l] = 0.5;
                 }
             }
+            ghost[b].0[l] = 0.0;
+            a0[b].0[l] = reference.face_areas()[mf];
+            inv_a0[b].0[l] = 1.0 / reference.face_areas()[mf];
         }
-        let mut hinge_of_edge = vec![u32::MAX; ne];
+
+        // Vertex blocks: eight consecutive vertices, as many slots as the largest valence.
+        let zero = (nfb * CORNER_STRIDE) as u32;
+        let mut around: Vec<Vec<u32>> = vec![Vec::new(); nv];
+        for (mf, v) in mesh.faces().iter().enumerate() {
+            let f = slot_of[mf] as usize;
+            for (k, &vk) in v.iter().enumerate() {
+                around[vk as usize].push(lane_offset(f, CORNER_STRIDE) + (k * 3 * W) as u32);
+            }
+        }
+        let mut slots = Vec::new();
+        let mut slot_start = vec![0u32];
+        for block in around.chunks(W) {
+            let depth = block.iter().map(Vec::len).max().unwrap_or(0);
+            for s in 0..depth {
+                let mut row = [zero; W];
+                for (l, a) in block.iter().enumerate() {
+                    if let Some(&c) = a.get(s) {
+                        row[l] = c;
+                    }
+                }
+                slots.push(row);
+            }
+            slot_start.push(slots.len() as u32);
+        }
+
+        let mut hinge_of_edge = vec![u32::MAX; topo.edges().len()];
         for (h, &e) in topo.hinge_edges().iter().enumerate() {
             hinge_of_edge[e as usize] = h as u32;
         }
         Self {
-            n_vertices: mesh.n_vertices(),
+            n_vertices: nv,
             n_faces: nf,
-            faces,
-            a0,
-            inv_a0,
-            edges: topo.edges().to_vec(),
-            edge_f,
+            corners,
+            nb,
+            face_of_slot: order,
+            slot_of_face: slot_of,
             l0,
             interior,
             share,
-            edge_side,
+            a0,
+            ghost,
+            inv_a0,
+            slots,
+            slot_start,
+            edges: topo.edges().to_vec(),
+            edge_faces: topo.edge_faces().to_vec(),
             hinge_of_edge,
             reference,
         }
@@ -215,6 +212,14 @@ impl Prepared {
     /// The mesh edges `[a, b]`, a < b, in topology order.
     pub fn edges(&self) -> &[[u32; 2]] {
         &self.edges
+    }
+
+    fn n_face_blocks(&self) -> usize {
+        self.corners.len()
+    }
+
+    fn n_vertex_blocks(&self) -> usize {
+        self.slot_start.len() - 1
     }
 }
 
@@ -233,10 +238,25 @@ impl Coeffs {
     fn needs_faces(&self) -> bool {
         self.k_b > 0.0 || self.k_area > 0.0 || self.k_local > 0.0 || self.k_v > 0.0
     }
+}
 
-    fn needs_edges(&self) -> bool {
-        self.k_b > 0.0 || self.k_s > 0.0
-    }
+/// What pass 1 leaves for pass 2, per face block.
+#[derive(Debug, Clone, Copy, Default)]
+struct FaceTmp {
+    /// b - a and c - a (m).
+    e1: V3,
+    e2: V3,
+    /// Side lengths L (m) and 1/L (1/m) of the sides (v0,v1), (v1,v2), (v2,v0); 0 for a
+    /// side of zero length.
+    len: V3,
+    inv_len: V3,
+    /// 1/|N| (1/m^2), 0 on degenerate faces and ghosts.
+    inv_n: F8,
+    /// K_a (A_n - A_n0) / A_n0 / 2 (J/m^2): the local-area part of dE/dA_n, halved.
+    q: F8,
+    /// N_z (m^2) and z_a + z_b + z_c (m), for the prism volume.
+    nz: F8,
+    zsum: F8,
 }
 
 /// Scratch memory of an evaluation, sized for one model: reuse it, so that evaluations
@@ -245,61 +265,34 @@ impl Coeffs {
 /// Made by [`crate::Model::workspace`]. A workspace of another size is resized on first use.
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
-    /// Positions (m) as records.
-    x4: Vec<Rec>,
-    /// Per face (padded): unit normal `[nx, ny, nz, 0]`, zero on degenerate faces and ghosts.
-    normals: Vec<Rec>,
-    /// 1/|N| (1/m^2), zero on degenerate faces and ghosts.
-    inv_len: Vec<f64>,
-    /// N_z (m^2).
-    nz: Vec<f64>,
-    /// Squared side lengths (m^2) of the faces (see [`side_slot`]), then one zero block.
-    side_l2: Vec<f64>,
-    /// K_a (A_n - A_n0) / A_n0 / 2 (J/m^2): the local-area part of dE/dA_n, halved.
-    q: Vec<f64>,
-    /// Per edge (padded, then one zero block that ghost faces name): the record
-    /// `[dE_B/dc (J), c dE_B/dc (J), (dE/dL)/L times the face's share (J/m^2), 0]`,
-    /// c = n1.n2 (lanes H_DEDC, H_CD, H_S).
-    hinges: Vec<Rec>,
-    /// Scratch of the AVX2 pass 3, which runs as two loops: W_f = dE/dN_f (J/m^2) per face,
-    /// then each face's three side values s_e (J/m^2); 2 x faces records.
-    wbuf: Vec<Rec>,
-    /// Gradient accumulators (J/m): one for the serial path, one per chunk for rayon.
-    partials: Vec<Vec<Rec>>,
+    /// Per face block: unit normals, zero on degenerate faces and ghosts.
+    normals: Vec<V3>,
+    tmp: Vec<FaceTmp>,
+    /// Per face block and corner: the gradient (J/m) the corner receives from the face;
+    /// then one block of zeros.
+    corners: Vec<[V3; 3]>,
+    /// Per vertex block: the gradient (J/m) of its eight vertices.
+    vertex_sums: Vec<V3>,
     area: f64,
     volume: f64,
 }
 
 impl Workspace {
-    pub(crate) fn new(prep: &Prepared, parallel: bool) -> Self {
+    pub(crate) fn new(prep: &Prepared, _parallel: bool) -> Self {
         let mut ws = Self::default();
-        ws.fit(prep, parallel);
+        ws.fit(prep);
         ws
     }
 
-    fn fit(&mut self, prep: &Prepared, parallel: bool) {
-        let (nf, ne, nv) = (prep.faces.len(), prep.edge_f.len(), prep.n_vertices);
-        if self.x4.len() != nv {
-            self.x4 = vec![Rec::default(); nv];
+    fn fit(&mut self, prep: &Prepared) {
+        let nfb = prep.n_face_blocks();
+        if self.normals.len() != nfb {
+            self.normals = vec![[F8::ZERO; 3]; nfb];
+            self.tmp = vec![FaceTmp::default(); nfb];
+            self.corners = vec![[[F8::ZERO; 3]; 3]; nfb + 1];
         }
-        if self.normals.len() != nf {
-            self.normals = vec![Rec::default(); nf];
-            self.inv_len = vec![0.0; nf];
-            self.nz = vec![0.0; nf];
-            self.side_l2 = vec![0.0; 3 * nf + LANES];
-            self.q = vec![0.0; nf];
-            self.wbuf = vec![Rec::default(); 2 * nf];
-        }
-        if self.hinges.len() != ne + LANES {
-            self.hinges = vec![Rec::default(); ne + LANES];
-        }
-        let k = if parallel {
-            rayon::current_num_threads().max(2)
-        } else {
-            1
-        };
-        if self.partials.len() < k || self.partials.iter().any(|p| p.len() != nv) {
-            self.partials = vec![vec![Rec::default(); nv]; k];
+        if self.vertex_sums.len() != prep.n_vertex_blocks() {
+            self.vertex_sums = vec![[F8::ZERO; 3]; prep.n_vertex_blocks()];
         }
     }
 
@@ -314,374 +307,395 @@ impl Workspace {
     }
 }
 
-/// The per-face outputs of pass 1 for one range of faces.
-pub(crate) struct FaceOut<'a> {
-    pub normals: &'a mut [Rec],
-    /// Three entries per face, laid out by [`side_slot`] relative to the range's start.
-    pub side_l2: &'a mut [f64],
-    pub inv_len: &'a mut [f64],
-    pub nz: &'a mut [f64],
-    pub q: &'a mut [f64],
-}
-
-/// The per-face inputs of pass 3.
-#[derive(Clone, Copy)]
-pub(crate) struct FaceIn<'a> {
-    pub normals: &'a [Rec],
-    pub inv_len: &'a [f64],
-    pub nz: &'a [f64],
-    pub q: &'a [f64],
-}
-
-/// The per-edge outputs of pass 2 for one range of edges.
-pub(crate) struct EdgeOut<'a> {
-    pub hinges: &'a mut [Rec],
-}
-
-/// The per-edge inputs of pass 3.
-#[derive(Clone, Copy)]
-pub(crate) struct EdgeIn<'a> {
-    pub hinges: &'a [Rec],
-}
-
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct FaceSums {
-    pub area: f64,
+struct FaceSums {
+    area: F8,
     /// Six times the prism volume.
-    pub volume6: f64,
+    volume6: F8,
     /// Sum of A_n0 ((A_n - A_n0)/A_n0)^2 (m^2).
-    pub local: f64,
-    pub degenerate: usize,
+    local: F8,
+    /// Smallest |N|^2 - DEGENERATE_SIN2 |b - a|^2 |c - a|^2 (m^4) of a face.
+    min_margin: F8,
 }
 
 impl FaceSums {
     const ZERO: Self = Self {
-        area: 0.0,
-        volume6: 0.0,
-        local: 0.0,
-        degenerate: usize::MAX,
+        area: F8::ZERO,
+        volume6: F8::ZERO,
+        local: F8::ZERO,
+        min_margin: F8([f64::INFINITY; W]),
     };
     fn merge(self, o: Self) -> Self {
         Self {
             area: self.area + o.area,
             volume6: self.volume6 + o.volume6,
             local: self.local + o.local,
-            degenerate: self.degenerate.min(o.degenerate),
+            min_margin: self.min_margin.min(o.min_margin),
         }
     }
 }
 
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct EdgeSums {
-    /// Sum of (L - L0)^2 (m^2).
-    pub stretch: f64,
-    /// Sum of L (1 - c)/(1 + c) (m).
-    pub bend: f64,
-    pub min_c: f64,
-    pub min_c_edge: usize,
+struct SideSums {
+    /// Sum over face sides of share (L - L0)^2 (m^2).
+    stretch: F8,
+    /// Sum over interior face sides of L (1 - c)/(1 + c) (m): twice the edges' sum.
+    bend: F8,
+    /// Smallest n1.n2 of an interior side.
+    min_c: F8,
 }
 
-impl EdgeSums {
+impl SideSums {
     const ZERO: Self = Self {
-        stretch: 0.0,
-        bend: 0.0,
-        min_c: f64::INFINITY,
-        min_c_edge: usize::MAX,
+        stretch: F8::ZERO,
+        bend: F8::ZERO,
+        min_c: F8([f64::INFINITY; W]),
     };
     fn merge(self, o: Self) -> Self {
-        let (min_c, min_c_edge) = if o.min_c < self.min_c {
-            (o.min_c, o.min_c_edge)
-        } else {
-            (self.min_c, self.min_c_edge)
-        };
         Self {
             stretch: self.stretch + o.stretch,
             bend: self.bend + o.bend,
-            min_c,
-            min_c_edge,
+            min_c: self.min_c.min(o.min_c),
         }
     }
 }
 
-/// What pass 3 needs besides the per-face and per-edge records.
+/// What pass 2 needs besides the per-face records.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct GradCoeffs {
+struct GradCoeffs {
+    k_s: f64,
+    k_b: f64,
     /// dE_A/dA / 2 (J/m^2).
-    pub half_de_da: f64,
+    half_de_da: f64,
     /// dE_V/dV / 6 (J/m^3).
-    pub de_dv6: f64,
-    pub area_terms: bool,
-    pub bending: bool,
-    pub volume: bool,
-    pub edges: bool,
+    de_dv6: f64,
+    area_terms: bool,
+    bending: bool,
+    volume: bool,
+    sides: bool,
 }
 
-/// Pass 1 (baseline ISA) over the faces from `start` on: normals, 1/|N|, areas, prism
-/// volume pieces and the local-area energy.
-fn face_pass_base(
+#[inline(always)]
+fn sub3<V: Copy + Sub<Output = V>>(a: [V; 3], b: [V; 3]) -> [V; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline(always)]
+fn add3<V: Copy + Add<Output = V>>(a: [V; 3], b: [V; 3]) -> [V; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+#[inline(always)]
+fn scale3<V: Copy + Mul<Output = V>>(a: [V; 3], s: V) -> [V; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+#[inline(always)]
+fn dot3<I: Isa>(isa: I, a: [I::V; 3], b: [I::V; 3]) -> I::V {
+    isa.fma(a[2], b[2], isa.fma(a[1], b[1], a[0] * b[0]))
+}
+
+#[inline(always)]
+fn cross3<I: Isa>(isa: I, a: [I::V; 3], b: [I::V; 3]) -> [I::V; 3] {
+    [
+        isa.fma(a[1], b[2], -(a[2] * b[1])),
+        isa.fma(a[2], b[0], -(a[0] * b[2])),
+        isa.fma(a[0], b[1], -(a[1] * b[0])),
+    ]
+}
+
+#[inline(always)]
+fn load3<I: Isa>(isa: I, a: &V3) -> [I::V; 3] {
+    [isa.load(a[0]), isa.load(a[1]), isa.load(a[2])]
+}
+
+#[inline(always)]
+fn store3<I: Isa>(isa: I, a: [I::V; 3]) -> V3 {
+    [isa.store(a[0]), isa.store(a[1]), isa.store(a[2])]
+}
+
+/// The three coordinates at `idx` of the three flat arrays `xs` (x, y, z).
+#[inline(always)]
+fn gather3<I: Isa>(isa: I, xs: [&[f64]; 3], idx: &[u32; W]) -> [I::V; 3] {
+    [
+        isa.gather(xs[0], idx),
+        isa.gather(xs[1], idx),
+        isa.gather(xs[2], idx),
+    ]
+}
+
+/// `a`, `a[W..]` and `a[2 W..]`: the x, y and z rows of blocked data as flat slices.
+fn rows(a: &[f64]) -> [&[f64]; 3] {
+    [a, &a[W.min(a.len())..], &a[(2 * W).min(a.len())..]]
+}
+
+/// Pass 1 over the face blocks from `b0` on: normals, side vectors and lengths, 1/|N|,
+/// areas, prism volume pieces and the local-area energy.
+#[inline(always)]
+fn face_pass<I: Isa>(
+    isa: I,
     prep: &Prepared,
     k_local: f64,
-    x4: &[Rec],
-    start: usize,
-    out: FaceOut<'_>,
+    x: &[f64],
+    b0: usize,
+    normals: &mut [V3],
+    tmp: &mut [FaceTmp],
 ) -> FaceSums {
-    let n = out.normals.len();
-    let mut sums = FaceSums::ZERO;
-    let it = out
-        .normals
-        .iter_mut()
-        .zip(out.inv_len.iter_mut())
-        .zip(out.nz.iter_mut().zip(out.q.iter_mut()))
-        .zip(&prep.faces[start..start + n])
-        .zip(
-            prep.a0[start..start + n]
-                .iter()
-                .zip(&prep.inv_a0[start..start + n]),
-        );
-    for (f, ((((o_n, o_inv), (o_nz, o_q)), t), (&a0, &inv_a0))) in it.enumerate() {
-        let [ia, ib, ic] = t.v;
-        let pa = x4[ia as usize].0;
-        let pb = x4[ib as usize].0;
-        let pc = x4[ic as usize].0;
-        let e1 = sub(pb, pa);
-        let e2 = sub(pc, pa);
-        let v = cross(e1, e2);
-        let len2 = dot3(v, v);
-        let (l1, l3) = (dot3(e1, e1), dot3(e2, e2));
-        let e3 = sub(e2, e1);
-        out.side_l2[side_slot(f, 0)] = l1;
-        out.side_l2[side_slot(f, 1)] = dot3(e3, e3);
-        out.side_l2[side_slot(f, 2)] = l3;
-        let threshold = DEGENERATE_SIN2 * l1 * l3;
-        let len = len2.sqrt();
-        let inv = if len2 > threshold { 1.0 / len } else { 0.0 };
-        // NaN coordinates are not a degenerate face: they surface as Status::NonFinite.
-        if len2 <= threshold && start + f < prep.n_faces {
-            sums.degenerate = sums.degenerate.min(start + f);
-        }
-        *o_n = Rec([v[0] * inv, v[1] * inv, v[2] * inv, 0.0]);
-        *o_inv = inv;
-        *o_nz = v[2];
-        let a = 0.5 * len;
-        let r = (a - a0) * inv_a0;
-        *o_q = 0.5 * k_local * r;
-        sums.area += a;
+    let half_kl = isa.splat(0.5 * k_local);
+    let deg = isa.splat(DEGENERATE_SIN2);
+    let half = isa.splat(0.5);
+    let zero = isa.splat(0.0);
+    let (mut area, mut volume6, mut local) = (zero, zero, zero);
+    let mut min_margin = isa.splat(f64::INFINITY);
+    let xs = [x, &x[1.min(x.len())..], &x[2.min(x.len())..]];
+    for (j, (o_n, o_t)) in normals.iter_mut().zip(tmp.iter_mut()).enumerate() {
+        let b = b0 + j;
+        let c = &prep.corners[b];
+        let pa = gather3(isa, xs, &c[0]);
+        let pb = gather3(isa, xs, &c[1]);
+        let pc = gather3(isa, xs, &c[2]);
+        let e1 = sub3(pb, pa);
+        let e2 = sub3(pc, pa);
+        let e3 = sub3(e2, e1);
+        let n = cross3(isa, e1, e2);
+        let len2 = dot3(isa, n, n);
+        let l2 = [dot3(isa, e1, e1), dot3(isa, e3, e3), dot3(isa, e2, e2)];
+        let threshold = deg * l2[0] * l2[2];
+        let inv = isa.select(isa.gt(len2, threshold), isa.rsqrt(len2), zero);
+        // A lane at or below zero is a degenerate face (ghosts are lifted to +inf); NaN
+        // coordinates are not degenerate (they surface as Status::NonFinite), and a NaN
+        // margin leaves the minimum alone.
+        let margin = len2 - threshold + isa.load(prep.ghost[b]);
+        min_margin = isa.min(margin, min_margin);
+        *o_n = store3(isa, scale3(n, inv));
+        let inv_len = [
+            isa.select(isa.gt(l2[0], zero), isa.rsqrt(l2[0]), zero),
+            isa.select(isa.gt(l2[1], zero), isa.rsqrt(l2[1]), zero),
+            isa.select(isa.gt(l2[2], zero), isa.rsqrt(l2[2]), zero),
+        ];
+        let a = half * len2 * inv;
+        let a0 = isa.load(prep.a0[b]);
+        let r = (a - a0) * isa.load(prep.inv_a0[b]);
+        let zsum = pa[2] + pb[2] + pc[2];
+        *o_t = FaceTmp {
+            e1: store3(isa, e1),
+            e2: store3(isa, e2),
+            len: store3(
+                isa,
+                [l2[0] * inv_len[0], l2[1] * inv_len[1], l2[2] * inv_len[2]],
+            ),
+            inv_len: store3(isa, inv_len),
+            inv_n: isa.store(inv),
+            q: isa.store(half_kl * r),
+            nz: isa.store(n[2]),
+            zsum: isa.store(zsum),
+        };
+        area += a;
         // Prism construction (Eqs 11-12): signed projected xy area N_z / 2 times mean z.
-        sums.volume6 += v[2] * (pa[2] + pb[2] + pc[2]);
-        sums.local += a0 * r * r;
+        volume6 = isa.fma(n[2], zsum, volume6);
+        local = isa.fma(a0 * r, r, local);
     }
-    sums
+    FaceSums {
+        area: isa.store(area),
+        volume6: isa.store(volume6),
+        local: isa.store(local),
+        min_margin: isa.store(min_margin),
+    }
 }
 
-/// Pass 2 (baseline ISA) over the edges from `start` on: stretching and bending sums and
-/// each edge's s, dE_B/dc and c dE_B/dc.
-fn edge_pass_base(
-    prep: &Prepared,
-    k: &Coeffs,
-    side_l2: &[f64],
-    normals: &[Rec],
-    start: usize,
-    out: EdgeOut<'_>,
-) -> EdgeSums {
-    let n = out.hinges.len();
-    let mut sums = EdgeSums::ZERO;
-    let it = out
-        .hinges
-        .iter_mut()
-        .zip(
-            prep.edge_side[start..start + n]
-                .iter()
-                .zip(&prep.edge_f[start..start + n]),
-        )
-        .zip(
-            prep.l0[start..start + n]
-                .iter()
-                .zip(&prep.interior[start..start + n]),
-        )
-        .zip(&prep.share[start..start + n]);
-    for (e, (((o_h, (&side, &[f1, f2])), (&l0, &interior)), &share)) in it.enumerate() {
-        let l2 = side_l2[side as usize];
-        let c = dot3(normals[f1 as usize].0, normals[f2 as usize].0);
-        let len = l2.sqrt();
-        let inv_len = if l2 > 0.0 { 1.0 / len } else { 0.0 };
-        let dl = len - l0;
-        sums.stretch += dl * dl;
-        let cp = (1.0 + c).max(FOLD_TOLERANCE);
-        let inv_cp = 1.0 / cp;
-        // (1 - c)/(1 + c) = (2 - cp)/cp
-        let f = (2.0 - cp) * inv_cp * interior;
-        sums.bend += len * f;
-        let dedl = k.k_s * dl + 0.5 * k.k_b * f;
-        // d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2
-        let dedc = -k.k_b * len * inv_cp * inv_cp * interior;
-        let mut rec = [0.0; 4];
-        rec[H_DEDC] = dedc;
-        rec[H_CD] = dedc * c;
-        rec[H_S] = dedl * inv_len * share;
-        *o_h = Rec(rec);
-        if interior > 0.0 && c < sums.min_c {
-            sums.min_c = c;
-            sums.min_c_edge = start + e;
-        }
-    }
-    sums
-}
-
-/// Pass 3 (baseline ISA) over faces `range`: W_f, the corner gradients and the edges'
-/// share, added to `grad`.
-#[allow(clippy::too_many_arguments)]
-fn face_grad_pass_base(
+/// Pass 2 over the face blocks from `b0` on: the sides' stretching and bending energies
+/// and, with `GRAD`, each corner's gradient from the face into `corners`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+fn side_pass<I: Isa, const GRAD: bool>(
+    isa: I,
     prep: &Prepared,
     gc: &GradCoeffs,
-    x4: &[Rec],
-    fi: FaceIn<'_>,
-    ei: EdgeIn<'_>,
-    range: std::ops::Range<usize>,
-    // The AVX2 pass's scratch; one loop here needs none.
-    _wbuf: &mut [Rec],
-    grad: &mut [Rec],
-) {
-    for f in range {
-        let t = &prep.faces[f];
-        let [ia, ib, ic] = t.v.map(|v| v as usize);
-        let h = t.e.map(|e| ei.hinges[e as usize].0);
-        let pa = x4[ia].0;
-        let pb = x4[ib].0;
-        let pc = x4[ic].0;
-        let e1 = sub(pb, pa);
-        let e2 = sub(pc, pa);
-        let n = fi.normals[f].0;
-        let mut w = [0.0; 4];
+    all_normals: &[f64],
+    normals: &[V3],
+    tmp: &[FaceTmp],
+    b0: usize,
+    corners: &mut [[V3; 3]],
+) -> SideSums {
+    let zero = isa.splat(0.0);
+    let one = isa.splat(1.0);
+    let two = isa.splat(2.0);
+    let fold = isa.splat(FOLD_TOLERANCE);
+    let inf = isa.splat(f64::INFINITY);
+    let k_s = isa.splat(gc.k_s);
+    let neg_k_b = isa.splat(-gc.k_b);
+    let half_k_b = isa.splat(0.5 * gc.k_b);
+    let half_de_da = isa.splat(gc.half_de_da);
+    let de_dv6 = isa.splat(gc.de_dv6);
+    let (mut stretch, mut bend, mut min_c) = (zero, zero, inf);
+    let ns = rows(all_normals);
+    for j in 0..tmp.len() {
+        let b = b0 + j;
+        let t = &tmp[j];
+        let n = load3(isa, &normals[j]);
+        let mut s = [zero; 3];
+        let mut sum_n = [zero; 3];
+        let mut sum_c = zero;
+        if gc.sides {
+            for k in 0..3 {
+                let len = isa.load(t.len[k]);
+                let dl = len - isa.load(prep.l0[b][k]);
+                let share = isa.load(prep.share[b][k]);
+                stretch = isa.fma(share * dl, dl, stretch);
+                let mut dedl = k_s * dl;
+                if gc.bending {
+                    let interior = isa.load(prep.interior[b][k]);
+                    let m = gather3(isa, ns, &prep.nb[b][k]);
+                    let c = dot3(isa, n, m);
+                    let cp = isa.max(one + c, fold);
+                    let inv_cp = isa.recip(cp);
+                    // (1 - c)/(1 + c) = (2 - cp)/cp
+                    let f = (two - cp) * inv_cp * interior;
+                    bend = isa.fma(len, f, bend);
+                    min_c = isa.min(isa.select(isa.gt(interior, zero), c, inf), min_c);
+                    dedl = isa.fma(half_k_b, f, dedl);
+                    // d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2
+                    let dedc = neg_k_b * len * inv_cp * inv_cp * interior;
+                    if GRAD {
+                        for d in 0..3 {
+                            sum_n[d] = isa.fma(dedc, m[d], sum_n[d]);
+                        }
+                        sum_c = isa.fma(dedc, c, sum_c);
+                    }
+                }
+                s[k] = dedl * isa.load(t.inv_len[k]) * share;
+            }
+        }
+        if !GRAD {
+            continue;
+        }
+        let mut w = [zero; 3];
         if gc.area_terms {
             // dA_f/dN_f = n / 2
-            w = scale(n, gc.half_de_da + fi.q[f]);
+            w = scale3(n, half_de_da + isa.load(t.q));
         }
         if gc.bending {
             // dc/dN_1 = (n_2 - c n_1) / |N_1|, summed over the three sides:
             // sum(dE/dc n_other) - n sum(dE/dc c).
-            let nb = t.nb.map(|g| fi.normals[g as usize].0);
-            let sum_n = add(
-                add(scale(nb[0], h[0][H_DEDC]), scale(nb[1], h[1][H_DEDC])),
-                scale(nb[2], h[2][H_DEDC]),
-            );
-            let sum_c = h[0][H_CD] + h[1][H_CD] + h[2][H_CD];
-            w = add(w, scale(sub(sum_n, scale(n, sum_c)), fi.inv_len[f]));
+            let inv_n = isa.load(t.inv_n);
+            let v = sub3(sum_n, scale3(n, sum_c));
+            for d in 0..3 {
+                w[d] = isa.fma(v[d], inv_n, w[d]);
+            }
         }
-        let mut dz = 0.0;
+        let mut dz = zero;
         if gc.volume {
             // V_f = N_z (z_a + z_b + z_c) / 6
-            w[2] += gc.de_dv6 * (pa[2] + pb[2] + pc[2]);
-            dz = gc.de_dv6 * fi.nz[f];
+            w[2] = isa.fma(de_dv6, isa.load(t.zsum), w[2]);
+            dz = de_dv6 * isa.load(t.nz);
         }
+        let (e1, e2) = (load3(isa, &t.e1), load3(isa, &t.e2));
         // d(W . (e1 x e2)) = (e2 x W) . de1 + (W x e1) . de2
-        let mut gb = cross(e2, w);
-        let mut gcc = cross(w, e1);
-        let mut ga = scale(add(gb, gcc), -1.0);
-        if gc.edges {
+        let mut gb = cross3(isa, e2, w);
+        let mut gcc = cross3(isa, w, e1);
+        let mut ga = [-(gb[0] + gcc[0]), -(gb[1] + gcc[1]), -(gb[2] + gcc[2])];
+        if gc.sides {
             // The face's share of s_e (x_a - x_b) for the sides (v0,v1), (v1,v2), (v2,v0).
-            let t0 = scale(e1, h[0][H_S]);
-            let t1 = scale(sub(e1, e2), h[1][H_S]);
-            let t2 = scale(e2, h[2][H_S]);
-            ga = sub(ga, add(t0, t2));
-            gb = add(gb, add(t0, t1));
-            gcc = sub(add(gcc, t2), t1);
+            let t0 = scale3(e1, s[0]);
+            let t1 = scale3(sub3(e1, e2), s[1]);
+            let t2 = scale3(e2, s[2]);
+            ga = sub3(ga, add3(t0, t2));
+            gb = add3(gb, add3(t0, t1));
+            gcc = sub3(add3(gcc, t2), t1);
         }
         ga[2] += dz;
         gb[2] += dz;
         gcc[2] += dz;
-        grad[ia].0 = add(grad[ia].0, ga);
-        grad[ib].0 = add(grad[ib].0, gb);
-        grad[ic].0 = add(grad[ic].0, gcc);
+        corners[j] = [store3(isa, ga), store3(isa, gb), store3(isa, gcc)];
+    }
+    SideSums {
+        stretch: isa.store(stretch),
+        bend: isa.store(bend),
+        min_c: isa.store(min_c),
     }
 }
 
-/// `true` when the AVX2 copies of the passes run: the CPU has AVX2 and FMA, and
-/// [`force_baseline`] has not switched them off.
-fn use_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        !FORCE_BASELINE.load(std::sync::atomic::Ordering::Relaxed)
-            && std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
+/// Pass 3 over the vertex blocks from `vb0` on: each vertex's sum of its corner gradients,
+/// into `sums` (one entry per block, eight vertices in structure of arrays).
+#[inline(always)]
+fn vertex_pass<I: Isa>(isa: I, prep: &Prepared, all_corners: &[f64], vb0: usize, sums: &mut [V3]) {
+    let cs = rows(all_corners);
+    for (j, o) in sums.iter_mut().enumerate() {
+        let vb = vb0 + j;
+        let range = prep.slot_start[vb] as usize..prep.slot_start[vb + 1] as usize;
+        let zero = isa.splat(0.0);
+        let mut g = [zero; 3];
+        for idx in &prep.slots[range] {
+            g = add3(g, gather3(isa, cs, idx));
+        }
+        *o = store3(isa, g);
     }
 }
 
-static FORCE_BASELINE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// Writes (or adds) the vertex sums of blocks `vb0..` to `out`, the flat gradient of their
+/// vertices. Returns `false` when an entry of `out` is not finite.
+fn write_gradient(sums: &[V3], out: &mut [f64], mode: GradMode) -> bool {
+    // x * 0 is 0 for a finite x and NaN otherwise.
+    let mut probe = 0.0;
+    for (v, o) in out.chunks_exact_mut(3).enumerate() {
+        let s = &sums[v / W];
+        for d in 0..3 {
+            let g = s[d].0[v % W];
+            o[d] = if mode == GradMode::Overwrite {
+                g
+            } else {
+                o[d] + g
+            };
+            probe += o[d] * 0.0;
+        }
+    }
+    probe == 0.0
+}
 
-/// Makes every later evaluation in this process use the baseline-ISA passes (`true`) or
-/// the fastest the CPU has (`false`, the default), for tests and benchmarks that compare
-/// the two. The AVX2 passes use fused multiply-adds and another summation order, so the
-/// two agree to round-off (about 1e-15 relative), not bit for bit.
+/// Whether [`evaluate`] overwrites the caller's gradient buffer or adds to it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum GradMode {
+    Overwrite,
+    Accumulate,
+}
+
+/// Which instruction set the passes use: 0 the best the CPU has, 1 at most AVX2, 2 baseline.
+static ISA_LIMIT: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+/// Makes every later evaluation in this process use the portable passes (`true`) or the
+/// fastest the CPU has (`false`, the default), for tests and benchmarks that compare them.
+/// The vector passes use fused multiply-adds, refined estimates of 1/sqrt and 1/x, and
+/// another summation order, so the variants agree to round-off (about 1e-15 relative),
+/// not bit for bit.
 #[doc(hidden)]
 pub fn force_baseline(on: bool) {
-    FORCE_BASELINE.store(on, std::sync::atomic::Ordering::Relaxed);
+    ISA_LIMIT.store(if on { 2 } else { 0 }, std::sync::atomic::Ordering::Relaxed);
 }
 
-// The only unsafe code in erythro: calling the `#[target_feature]` passes of `avx2`, which
-// is sound exactly when the CPU has those features; `use_avx2` checks them just before.
+/// Makes every later evaluation use at most AVX2 (`true`), or the fastest the CPU has.
+#[doc(hidden)]
+pub fn force_avx2(on: bool) {
+    ISA_LIMIT.store(u8::from(on), std::sync::atomic::Ordering::Relaxed);
+}
 
-#[allow(unsafe_code)]
-fn face_pass(
-    prep: &Prepared,
-    k_local: f64,
-    x4: &[Rec],
-    start: usize,
-    out: FaceOut<'_>,
-) -> FaceSums {
+/// The instruction set that [`evaluate`] uses now: `"avx512"`, `"avx2"` or `"baseline"`.
+#[doc(hidden)]
+pub fn active_isa() -> &'static str {
+    let limit = ISA_LIMIT.load(std::sync::atomic::Ordering::Relaxed);
     #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: the CPU has AVX2 and FMA (use_avx2 checked them).
-        return unsafe { avx2::face_pass(prep, k_local, x4, start, out) };
+    {
+        if limit == 0 && lanes::Avx512::detect().is_some() {
+            return "avx512";
+        }
+        if limit <= 1 && lanes::Avx2::detect().is_some() {
+            return "avx2";
+        }
     }
-    face_pass_base(prep, k_local, x4, start, out)
+    let _ = limit;
+    "baseline"
 }
 
-#[allow(unsafe_code)]
-fn edge_pass(
-    prep: &Prepared,
-    k: &Coeffs,
-    side_l2: &[f64],
-    normals: &[Rec],
-    start: usize,
-    out: EdgeOut<'_>,
-) -> EdgeSums {
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: the CPU has AVX2 and FMA (use_avx2 checked them).
-        return unsafe { avx2::edge_pass(prep, k, side_l2, normals, start, out) };
-    }
-    edge_pass_base(prep, k, side_l2, normals, start, out)
-}
-
-#[allow(unsafe_code, clippy::too_many_arguments)]
-fn face_grad_pass(
-    prep: &Prepared,
-    gc: &GradCoeffs,
-    x4: &[Rec],
-    fi: FaceIn<'_>,
-    ei: EdgeIn<'_>,
-    range: std::ops::Range<usize>,
-    wbuf: &mut [Rec],
-    grad: &mut [Rec],
-) {
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: the CPU has AVX2 and FMA (use_avx2 checked them).
-        return unsafe { avx2::face_grad_pass(prep, gc, x4, fi, ei, range, wbuf, grad) };
-    }
-    face_grad_pass_base(prep, gc, x4, fi, ei, range, wbuf, grad)
-}
-
-/// Chunk length (a whole number of blocks) to split `n` padded items into `k` parts.
-fn chunk_len(n: usize, k: usize) -> usize {
-    padded(n.div_ceil(k).max(1))
-}
-
-/// Evaluates the terms of `k` at `x`. With `grad`, adds dE/dx (J/m) into it.
+/// Evaluates the terms of `k` at `x`. With `grad`, writes or adds dE/dx (J/m) into it.
 pub(crate) fn evaluate(
     prep: &Prepared,
     k: &Coeffs,
@@ -706,53 +720,96 @@ pub(crate) fn evaluate(
             prep.n_vertices
         );
     }
-    ws.fit(prep, parallel);
-    let needs_faces = k.needs_faces();
-    let needs_edges = k.needs_edges();
-    let nf = prep.faces.len();
-    let ne = prep.edge_f.len();
-    let np = ws.partials.len();
+    ws.fit(prep);
+    let args = Args {
+        prep,
+        k,
+        x,
+        grad,
+        ws,
+        parallel,
+    };
+    dispatch(args)
+}
 
-    for (q, p) in ws.x4.iter_mut().zip(x) {
-        *q = Rec([p.x, p.y, p.z, 0.0]);
+/// The arguments of [`evaluate`], handed to one instantiation of [`evaluate_with`].
+struct Args<'a, 'g> {
+    prep: &'a Prepared,
+    k: &'a Coeffs,
+    x: &'a [Point3<f64>],
+    grad: Option<(&'g mut [Vector3<f64>], GradMode)>,
+    ws: &'a mut Workspace,
+    parallel: bool,
+}
+
+// The only unsafe calls of the kernel: into the passes compiled for AVX-512 or AVX2, which
+// is sound exactly when the CPU has those features, as the `lanes` tokens prove.
+
+#[allow(unsafe_code)]
+fn dispatch(args: Args<'_, '_>) -> Evaluation {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let limit = ISA_LIMIT.load(std::sync::atomic::Ordering::Relaxed);
+        if limit == 0
+            && let Some(isa) = lanes::Avx512::detect()
+        {
+            // SAFETY: `isa` exists only when the CPU has AVX-512 F, VL and FMA.
+            return unsafe { evaluate_avx512(isa, args) };
+        }
+        if limit <= 1
+            && let Some(isa) = lanes::Avx2::detect()
+        {
+            // SAFETY: `isa` exists only when the CPU has AVX2 and FMA.
+            return unsafe { evaluate_avx2(isa, args) };
+        }
     }
-    let x4 = &ws.x4;
+    evaluate_with(Baseline, args)
+}
 
-    // Pass 1 also leaves the side lengths that pass 2 needs.
-    let fs = if !(needs_faces || needs_edges) {
-        FaceSums::ZERO
-    } else if parallel {
-        let cs = chunk_len(nf, np);
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,fma")]
+fn evaluate_avx512(isa: lanes::Avx512, args: Args<'_, '_>) -> Evaluation {
+    evaluate_with(isa, args)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn evaluate_avx2(isa: lanes::Avx2, args: Args<'_, '_>) -> Evaluation {
+    evaluate_with(isa, args)
+}
+
+/// Blocks per rayon task for `n` blocks on the current pool.
+fn task_blocks(n: usize) -> usize {
+    n.div_ceil(rayon::current_num_threads().max(2)).max(1)
+}
+
+#[inline(always)]
+fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
+    let Args {
+        prep,
+        k,
+        x,
+        grad,
+        ws,
+        parallel,
+    } = args;
+    let needs_faces = k.needs_faces();
+    let xf: &[f64] = bytemuck::cast_slice(x);
+
+    let fs = if parallel {
+        let cs = task_blocks(prep.n_face_blocks());
         ws.normals
             .par_chunks_mut(cs)
-            .zip(ws.side_l2[..3 * nf].par_chunks_mut(3 * cs))
-            .zip(ws.inv_len.par_chunks_mut(cs))
-            .zip(ws.nz.par_chunks_mut(cs).zip(ws.q.par_chunks_mut(cs)))
+            .zip(ws.tmp.par_chunks_mut(cs))
             .enumerate()
-            .map(|(c, (((normals, side_l2), inv_len), (nz, q)))| {
-                let out = FaceOut {
-                    normals,
-                    side_l2,
-                    inv_len,
-                    nz,
-                    q,
-                };
-                face_pass(prep, k.k_local, x4, c * cs, out)
-            })
+            .map(|(c, (normals, tmp))| face_pass(isa, prep, k.k_local, xf, c * cs, normals, tmp))
             .reduce(|| FaceSums::ZERO, FaceSums::merge)
     } else {
-        let out = FaceOut {
-            normals: &mut ws.normals,
-            side_l2: &mut ws.side_l2[..3 * nf],
-            inv_len: &mut ws.inv_len,
-            nz: &mut ws.nz,
-            q: &mut ws.q,
-        };
-        face_pass(prep, k.k_local, x4, 0, out)
+        face_pass(isa, prep, k.k_local, xf, 0, &mut ws.normals, &mut ws.tmp)
     };
     let a0 = prep.reference.area();
-    let area = fs.area;
-    let volume = fs.volume6 / 6.0;
+    let area = fs.area.sum();
+    let volume = fs.volume6.sum() / 6.0;
     if needs_faces {
         ws.area = area;
         ws.volume = volume;
@@ -766,7 +823,7 @@ pub(crate) fn evaluate(
         de_da = k.k_area * r;
     }
     if k.k_local > 0.0 {
-        energies.e_local = 0.5 * k.k_local * fs.local;
+        energies.e_local = 0.5 * k.k_local * fs.local.sum();
     }
     if k.k_v > 0.0 {
         let r = (volume - k.v0) / k.v0;
@@ -774,104 +831,81 @@ pub(crate) fn evaluate(
         de_dv = k.k_v * r;
     }
 
-    let (normals, side_l2) = (&ws.normals, &ws.side_l2);
-    let es = if !needs_edges {
-        EdgeSums::ZERO
-    } else if parallel {
-        let cs = chunk_len(ne, np);
-        ws.hinges[..ne]
+    let gc = GradCoeffs {
+        k_s: k.k_s,
+        k_b: k.k_b,
+        half_de_da: 0.5 * de_da,
+        de_dv6: de_dv / 6.0,
+        area_terms: k.k_area > 0.0 || k.k_local > 0.0,
+        bending: k.k_b > 0.0,
+        volume: k.k_v > 0.0,
+        sides: k.k_s > 0.0 || k.k_b > 0.0,
+    };
+    let nfb = prep.n_face_blocks();
+    let all_normals: &[f64] = bytemuck::cast_slice(&ws.normals);
+    let (normals, tmp) = (&ws.normals, &ws.tmp);
+    let with_grad = grad.is_some();
+    let ss = if parallel {
+        let cs = task_blocks(nfb);
+        ws.corners[..nfb]
             .par_chunks_mut(cs)
             .enumerate()
-            .map(|(c, hinges)| edge_pass(prep, k, side_l2, normals, c * cs, EdgeOut { hinges }))
-            .reduce(|| EdgeSums::ZERO, EdgeSums::merge)
+            .map(|(c, corners)| {
+                let r = c * cs..c * cs + corners.len();
+                let (n, t) = (&normals[r.clone()], &tmp[r]);
+                if with_grad {
+                    side_pass::<I, true>(isa, prep, &gc, all_normals, n, t, c * cs, corners)
+                } else {
+                    side_pass::<I, false>(isa, prep, &gc, all_normals, n, t, c * cs, corners)
+                }
+            })
+            .reduce(|| SideSums::ZERO, SideSums::merge)
+    } else if with_grad {
+        let corners = &mut ws.corners[..nfb];
+        side_pass::<I, true>(isa, prep, &gc, all_normals, normals, tmp, 0, corners)
     } else {
-        let out = EdgeOut {
-            hinges: &mut ws.hinges[..ne],
-        };
-        edge_pass(prep, k, side_l2, normals, 0, out)
+        side_pass::<I, false>(isa, prep, &gc, all_normals, normals, tmp, 0, &mut [])
     };
     if k.k_s > 0.0 {
-        energies.e_s = 0.5 * k.k_s * es.stretch;
+        energies.e_s = 0.5 * k.k_s * ss.stretch.sum();
     }
     if k.k_b > 0.0 {
-        energies.e_b = 0.5 * k.k_b * es.bend;
+        // Each hinge was counted by the faces on both its sides.
+        energies.e_b = 0.25 * k.k_b * ss.bend.sum();
     }
 
     let mut gradient_finite = true;
     if let Some((grad, mode)) = grad {
-        let gc = GradCoeffs {
-            half_de_da: 0.5 * de_da,
-            de_dv6: de_dv / 6.0,
-            area_terms: k.k_area > 0.0 || k.k_local > 0.0,
-            bending: k.k_b > 0.0,
-            volume: k.k_v > 0.0,
-            edges: needs_edges,
-        };
-        let fi = FaceIn {
-            normals: &ws.normals,
-            inv_len: &ws.inv_len,
-            nz: &ws.nz,
-            q: &ws.q,
-        };
-        let ei = EdgeIn { hinges: &ws.hinges };
-        if parallel {
-            let cf = chunk_len(nf, np);
-            ws.partials
-                .par_iter_mut()
-                .zip(ws.wbuf.par_chunks_mut(2 * cf))
-                .enumerate()
-                .for_each(|(c, (g, wbuf))| {
-                    g.fill(Rec::default());
-                    let range = c * cf..c * cf + wbuf.len() / 2;
-                    face_grad_pass(prep, &gc, x4, fi, ei, range, wbuf, g);
-                });
-            let partials = &ws.partials;
-            let cv = chunk_len(prep.n_vertices, np);
-            gradient_finite = grad
+        let all_corners: &[f64] = bytemuck::cast_slice(&ws.corners);
+        let out: &mut [f64] = bytemuck::cast_slice_mut(grad);
+        gradient_finite = if parallel {
+            let cv = task_blocks(prep.n_vertex_blocks());
+            ws.vertex_sums
                 .par_chunks_mut(cv)
+                .zip(out.par_chunks_mut(3 * W * cv))
                 .enumerate()
-                .map(|(c, out)| {
-                    let s = c * cv;
-                    if mode == GradMode::Overwrite {
-                        out.fill(Vector3::zeros());
-                    }
-                    for p in partials {
-                        for (o, q) in out.iter_mut().zip(&p[s..]) {
-                            *o += Vector3::new(q.0[0], q.0[1], q.0[2]);
-                        }
-                    }
-                    all_finite(out)
+                .map(|(c, (sums, out))| {
+                    vertex_pass(isa, prep, all_corners, c * cv, sums);
+                    write_gradient(sums, out, mode)
                 })
-                .reduce(|| true, |a, b| a && b);
+                .reduce(|| true, |a, b| a && b)
         } else {
-            let g = &mut ws.partials[0];
-            g.fill(Rec::default());
-            face_grad_pass(prep, &gc, x4, fi, ei, 0..nf, &mut ws.wbuf, g);
-            // The write-back also checks that every entry is finite: x * 0 is 0 for a
-            // finite x and NaN otherwise, so the probe stays 0 exactly when all are.
-            let mut probe = 0.0;
-            for (o, q) in grad.iter_mut().zip(g.iter()) {
-                let v = Vector3::new(q.0[0], q.0[1], q.0[2]);
-                *o = if mode == GradMode::Overwrite {
-                    v
-                } else {
-                    *o + v
-                };
-                probe += o.x * 0.0 + o.y * 0.0 + o.z * 0.0;
-            }
-            gradient_finite = probe == 0.0;
-        }
+            vertex_pass(isa, prep, all_corners, 0, &mut ws.vertex_sums);
+            write_gradient(&ws.vertex_sums, out, mode)
+        };
     }
 
-    let status = if needs_faces && fs.degenerate != usize::MAX {
-        Status::DegenerateFace {
-            face: fs.degenerate,
-        }
-    } else if k.k_b > 0.0 && es.min_c <= -1.0 + FOLD_TOLERANCE {
-        Status::FoldedHinge {
-            hinge: prep.hinge_of_edge[es.min_c_edge] as usize,
-            cos: es.min_c,
-        }
+    let min_c = ss.min_c.min_lane();
+    let degenerate = if needs_faces && fs.min_margin.min_lane() <= 0.0 {
+        first_degenerate(prep, all_normals)
+    } else {
+        None
+    };
+    let status = if let Some(face) = degenerate {
+        Status::DegenerateFace { face }
+    } else if k.k_b > 0.0 && min_c <= -1.0 + FOLD_TOLERANCE {
+        let (hinge, cos) = most_folded(prep, all_normals);
+        Status::FoldedHinge { hinge, cos }
     } else if !(energies.total().is_finite() && gradient_finite) {
         Status::NonFinite
     } else {
@@ -880,15 +914,35 @@ pub(crate) fn evaluate(
     Evaluation { energies, status }
 }
 
-/// Whether [`evaluate`] overwrites the caller's gradient buffer or adds to it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum GradMode {
-    Overwrite,
-    Accumulate,
+/// The smallest mesh face whose normal pass 1 set to zero: the report of a degenerate
+/// face, off the hot path.
+fn first_degenerate(prep: &Prepared, normals: &[f64]) -> Option<usize> {
+    (0..prep.n_faces)
+        .filter(|&slot| {
+            let o = lane_offset(slot, NRM_STRIDE) as usize;
+            [normals[o], normals[o + W], normals[o + 2 * W]] == [0.0; 3]
+        })
+        .map(|slot| prep.face_of_slot[slot] as usize)
+        .min()
 }
 
-/// `true` when every entry of `g` is finite.
-fn all_finite(g: &[Vector3<f64>]) -> bool {
-    g.iter()
-        .all(|v| v.x.is_finite() && v.y.is_finite() && v.z.is_finite())
+/// The hinge with the smallest n1.n2 and that value, from the flat unit normals: the
+/// report of a fold, off the hot path.
+fn most_folded(prep: &Prepared, normals: &[f64]) -> (usize, f64) {
+    let normal = |f: u32| {
+        let o = lane_offset(prep.slot_of_face[f as usize] as usize, NRM_STRIDE) as usize;
+        [normals[o], normals[o + W], normals[o + 2 * W]]
+    };
+    let mut best = (usize::MAX, f64::INFINITY);
+    for (e, &[f1, f2]) in prep.edge_faces.iter().enumerate() {
+        if f2 == NO_FACE {
+            continue;
+        }
+        let (a, b) = (normal(f1), normal(f2));
+        let c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        if c < best.1 {
+            best = (prep.hinge_of_edge[e] as usize, c);
+        }
+    }
+    best
 }

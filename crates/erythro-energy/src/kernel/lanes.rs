@@ -1,0 +1,450 @@
+//! Eight f64 lanes, and the few operations whose best form depends on the CPU.
+//!
+//! The kernel is written once, on [`F8`] values: plain arrays of eight `f64` whose
+//! arithmetic is ordinary Rust, which the compiler turns into vector instructions of
+//! whatever width the enclosing function is compiled for. What plain code cannot express
+//! well is behind the [`Isa`] trait: a fused multiply-add, an indexed load (gather), and
+//! 1/sqrt(x) and 1/x. [`Baseline`] does them in portable code; on x86-64, [`Avx512`] uses
+//! the hardware gather and the 14-bit estimates refined by two Newton steps, and [`Avx2`]
+//! the AVX2 gather. The kernel is instantiated once per implementation, inside a function
+//! compiled with that implementation's target features (see `dispatch` in the parent).
+//!
+//! A value of [`Avx512`] or [`Avx2`] exists only when the running CPU has their
+//! features: their one constructor checks. That is what makes their intrinsics sound, and
+//! it is the only `unsafe` argument of this module.
+
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
+
+/// `[f(0), ..., f(7)]` as a plain loop. Not `std::array::from_fn`: its closure may stay a
+/// call of its own, compiled without the enclosing function's target features.
+macro_rules! per_lane {
+    (|$l:ident| $e:expr) => {{
+        let mut r = [Default::default(); W];
+        for $l in 0..W {
+            r[$l] = $e;
+        }
+        r
+    }};
+}
+
+/// Lanes of one block.
+pub(crate) const W: usize = 8;
+
+/// Eight f64 lanes, one 64-byte aligned block (one AVX-512 register, two AVX2 ones).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct F8(pub [f64; W]);
+
+// SAFETY: `F8` is `repr(C)` around `[f64; 8]`: 64 bytes with alignment 64, no padding, and
+// every bit pattern is a valid value. This is what `bytemuck`'s derive would assert.
+#[allow(unsafe_code)]
+unsafe impl bytemuck::Zeroable for F8 {}
+#[allow(unsafe_code)]
+unsafe impl bytemuck::Pod for F8 {}
+
+macro_rules! lanewise {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for F8 {
+            type Output = F8;
+            #[inline(always)]
+            fn $f(self, o: F8) -> F8 {
+                F8(per_lane!(|l| self.0[l] $op o.0[l]))
+            }
+        }
+    };
+}
+lanewise!(Add, add, +);
+lanewise!(Sub, sub, -);
+lanewise!(Mul, mul, *);
+lanewise!(Div, div, /);
+
+impl Neg for F8 {
+    type Output = F8;
+    #[inline(always)]
+    fn neg(self) -> F8 {
+        F8(per_lane!(|l| -self.0[l]))
+    }
+}
+
+impl AddAssign for F8 {
+    #[inline(always)]
+    fn add_assign(&mut self, o: F8) {
+        *self = *self + o;
+    }
+}
+
+impl F8 {
+    pub const ZERO: F8 = F8([0.0; W]);
+
+    #[inline(always)]
+    pub fn splat(x: f64) -> F8 {
+        F8([x; W])
+    }
+
+    /// Lane-wise maximum; where `self` is NaN the result is `o`.
+    #[inline(always)]
+    pub fn max(self, o: F8) -> F8 {
+        F8(per_lane!(|l| if self.0[l] > o.0[l] {
+            self.0[l]
+        } else {
+            o.0[l]
+        }))
+    }
+
+    /// Lane-wise minimum; where `self` is NaN the result is `o`.
+    #[inline(always)]
+    pub fn min(self, o: F8) -> F8 {
+        F8(per_lane!(|l| if self.0[l] < o.0[l] {
+            self.0[l]
+        } else {
+            o.0[l]
+        }))
+    }
+
+    #[inline(always)]
+    pub fn gt(self, o: F8) -> M8 {
+        M8(per_lane!(|l| self.0[l] > o.0[l]))
+    }
+
+    /// The sum of the lanes, as a balanced tree.
+    #[inline(always)]
+    pub fn sum(self) -> f64 {
+        let a = self.0;
+        ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
+    }
+
+    /// The smallest lane (NaN lanes are skipped).
+    #[inline(always)]
+    pub fn min_lane(self) -> f64 {
+        self.0.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Eight lane conditions.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct M8(pub [bool; W]);
+
+impl M8 {
+    /// `a` where the condition holds, `b` elsewhere.
+    #[inline(always)]
+    pub fn select(self, a: F8, b: F8) -> F8 {
+        F8(per_lane!(|l| if self.0[l] { a.0[l] } else { b.0[l] }))
+    }
+}
+
+/// The vector operations of the kernel, per instruction set.
+///
+/// `V` holds eight f64 lanes and `M` eight lane conditions; values cross to and from memory
+/// as [`F8`] (`load`, `store`). `max` and `min` follow the x86 rule: where either lane is
+/// NaN the result is the second operand.
+pub(crate) trait Isa: Copy + Send + Sync {
+    type V: Copy
+        + Add<Output = Self::V>
+        + Sub<Output = Self::V>
+        + Mul<Output = Self::V>
+        + Neg<Output = Self::V>
+        + AddAssign;
+    type M: Copy;
+
+    fn splat(self, x: f64) -> Self::V;
+    fn load(self, x: F8) -> Self::V;
+    fn store(self, v: Self::V) -> F8;
+
+    /// `a * b + c`, fused where the CPU has FMA.
+    fn fma(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
+    fn max(self, a: Self::V, b: Self::V) -> Self::V;
+    fn min(self, a: Self::V, b: Self::V) -> Self::V;
+    /// `a > b` (false where either is NaN).
+    fn gt(self, a: Self::V, b: Self::V) -> Self::M;
+    /// `a` where `m` holds, `b` elsewhere.
+    fn select(self, m: Self::M, a: Self::V, b: Self::V) -> Self::V;
+
+    /// `base[idx[l]]` for each lane. Panics when an index is out of bounds.
+    fn gather(self, base: &[f64], idx: &[u32; W]) -> Self::V;
+
+    /// 1/sqrt(x) for x > 0, to within a few ulp; unspecified for x <= 0 (callers select).
+    fn rsqrt(self, x: Self::V) -> Self::V;
+
+    /// 1/x for finite x > 0, to within a few ulp.
+    fn recip(self, x: Self::V) -> Self::V;
+}
+
+/// The methods of an [`Isa`] on [`F8`] arrays that are plain code on every CPU.
+macro_rules! f8_plain {
+    () => {
+        type V = F8;
+        type M = M8;
+
+        #[inline(always)]
+        fn splat(self, x: f64) -> F8 {
+            F8::splat(x)
+        }
+
+        #[inline(always)]
+        fn load(self, x: F8) -> F8 {
+            x
+        }
+
+        #[inline(always)]
+        fn store(self, v: F8) -> F8 {
+            v
+        }
+
+        #[inline(always)]
+        fn max(self, a: F8, b: F8) -> F8 {
+            a.max(b)
+        }
+
+        #[inline(always)]
+        fn min(self, a: F8, b: F8) -> F8 {
+            a.min(b)
+        }
+
+        #[inline(always)]
+        fn gt(self, a: F8, b: F8) -> M8 {
+            a.gt(b)
+        }
+
+        #[inline(always)]
+        fn select(self, m: M8, a: F8, b: F8) -> F8 {
+            m.select(a, b)
+        }
+    };
+}
+
+/// Portable code on [`F8`] arrays, with the exact operations, unfused.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Baseline;
+
+impl Isa for Baseline {
+    f8_plain!();
+
+    #[inline(always)]
+    fn fma(self, a: F8, b: F8, c: F8) -> F8 {
+        a * b + c
+    }
+
+    #[inline(always)]
+    fn gather(self, base: &[f64], idx: &[u32; W]) -> F8 {
+        F8(per_lane!(|l| base[idx[l] as usize]))
+    }
+
+    #[inline(always)]
+    fn rsqrt(self, x: F8) -> F8 {
+        F8(per_lane!(|l| 1.0 / x.0[l].sqrt()))
+    }
+
+    #[inline(always)]
+    fn recip(self, x: F8) -> F8 {
+        F8(per_lane!(|l| 1.0 / x.0[l]))
+    }
+}
+
+/// `true` when every index is below `min(n, i32::MAX)`: the hardware gathers take signed
+/// 32-bit offsets.
+#[inline(always)]
+fn in_bounds(idx: &[u32; W], n: usize) -> bool {
+    let lim = n.min(i32::MAX as usize) as u32;
+    idx.iter().fold(true, |ok, &i| ok & (i < lim))
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use x86::{Avx2, Avx512};
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod x86 {
+    use super::{Baseline, F8, Isa, M8, W, in_bounds};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+
+    /// Proof that the CPU has AVX-512 F and VL and FMA; made only by [`Avx512::detect`].
+    #[derive(Clone, Copy, Debug)]
+    pub(crate) struct Avx512(());
+
+    impl Avx512 {
+        pub fn detect() -> Option<Self> {
+            (is_x86_feature_detected!("avx512f")
+                && is_x86_feature_detected!("avx512vl")
+                && is_x86_feature_detected!("fma"))
+            .then_some(Self(()))
+        }
+    }
+
+    /// Eight lanes in one AVX-512 register. Made only by the methods of [`Avx512`], so a
+    /// value is itself proof that the CPU has AVX-512 F: that is the safety argument of
+    /// every intrinsic below.
+    #[derive(Clone, Copy, Debug)]
+    pub(crate) struct Z8(__m512d);
+
+    macro_rules! z8_op {
+        ($tr:ident, $f:ident, $intr:ident) => {
+            impl $tr for Z8 {
+                type Output = Z8;
+                #[inline(always)]
+                fn $f(self, o: Z8) -> Z8 {
+                    // SAFETY: a `Z8` exists only when the CPU has AVX-512 F (see `Z8`).
+                    Z8(unsafe { $intr(self.0, o.0) })
+                }
+            }
+        };
+    }
+    z8_op!(Add, add, _mm512_add_pd);
+    z8_op!(Sub, sub, _mm512_sub_pd);
+    z8_op!(Mul, mul, _mm512_mul_pd);
+
+    impl Neg for Z8 {
+        type Output = Z8;
+        #[inline(always)]
+        fn neg(self) -> Z8 {
+            // SAFETY: a `Z8` exists only when the CPU has AVX-512 F (see `Z8`).
+            Z8(unsafe {
+                let sign = _mm512_set1_epi64(i64::MIN);
+                _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(self.0), sign))
+            })
+        }
+    }
+
+    impl AddAssign for Z8 {
+        #[inline(always)]
+        fn add_assign(&mut self, o: Z8) {
+            *self = *self + o;
+        }
+    }
+
+    // In the methods below, `self` proves that the CPU has AVX-512 F, VL and FMA.
+    impl Isa for Avx512 {
+        type V = Z8;
+        type M = __mmask8;
+
+        #[inline(always)]
+        fn splat(self, x: f64) -> Z8 {
+            // SAFETY: see the comment on this impl.
+            Z8(unsafe { _mm512_set1_pd(x) })
+        }
+
+        #[inline(always)]
+        fn load(self, x: F8) -> Z8 {
+            Z8(bytemuck::cast(x))
+        }
+
+        #[inline(always)]
+        fn store(self, v: Z8) -> F8 {
+            bytemuck::cast(v.0)
+        }
+
+        #[inline(always)]
+        fn fma(self, a: Z8, b: Z8, c: Z8) -> Z8 {
+            // SAFETY: see the comment on this impl.
+            Z8(unsafe { _mm512_fmadd_pd(a.0, b.0, c.0) })
+        }
+
+        #[inline(always)]
+        fn max(self, a: Z8, b: Z8) -> Z8 {
+            // SAFETY: see the comment on this impl.
+            Z8(unsafe { _mm512_max_pd(a.0, b.0) })
+        }
+
+        #[inline(always)]
+        fn min(self, a: Z8, b: Z8) -> Z8 {
+            // SAFETY: see the comment on this impl.
+            Z8(unsafe { _mm512_min_pd(a.0, b.0) })
+        }
+
+        #[inline(always)]
+        fn gt(self, a: Z8, b: Z8) -> __mmask8 {
+            // SAFETY: see the comment on this impl.
+            unsafe { _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a.0, b.0) }
+        }
+
+        #[inline(always)]
+        fn select(self, m: __mmask8, a: Z8, b: Z8) -> Z8 {
+            // SAFETY: see the comment on this impl.
+            Z8(unsafe { _mm512_mask_blend_pd(m, b.0, a.0) })
+        }
+
+        #[inline(always)]
+        fn gather(self, base: &[f64], idx: &[u32; W]) -> Z8 {
+            assert!(in_bounds(idx, base.len()), "gather index out of bounds");
+            let offsets: __m256i = bytemuck::cast(*idx);
+            // SAFETY: see the comment on this impl; every offset is in bounds of `base`
+            // and below 2^31 (checked above), so each lane reads an element of `base`.
+            Z8(unsafe { _mm512_i32gather_pd::<8>(offsets, base.as_ptr()) })
+        }
+
+        /// The 14-bit estimate and two Newton steps, y <- y (3/2 - x y^2 / 2): the relative
+        /// error goes 2^-14 -> 2^-27 -> 2^-53.
+        #[inline(always)]
+        fn rsqrt(self, x: Z8) -> Z8 {
+            // SAFETY: see the comment on this impl.
+            let mut y = Z8(unsafe { _mm512_rsqrt14_pd(x.0) });
+            let h = x * self.splat(0.5);
+            let c = self.splat(1.5);
+            for _ in 0..2 {
+                // SAFETY: see the comment on this impl.
+                y = y * Z8(unsafe { _mm512_fnmadd_pd((h * y).0, y.0, c.0) });
+            }
+            y
+        }
+
+        /// The 14-bit estimate and two Newton steps, y <- y (2 - x y): e -> e^2 per step.
+        #[inline(always)]
+        fn recip(self, x: Z8) -> Z8 {
+            // SAFETY: see the comment on this impl.
+            let mut y = Z8(unsafe { _mm512_rcp14_pd(x.0) });
+            let one = self.splat(1.0);
+            for _ in 0..2 {
+                // SAFETY: see the comment on this impl. e = 1 - x y, y <- y + y e.
+                let e = Z8(unsafe { _mm512_fnmadd_pd(x.0, y.0, one.0) });
+                y = self.fma(y, e, y);
+            }
+            y
+        }
+    }
+
+    /// Proof that the CPU has AVX2 and FMA; made only by [`Avx2::detect`]. Its lanes are
+    /// the portable [`F8`] arrays, compiled for AVX2, with the hardware gather.
+    #[derive(Clone, Copy, Debug)]
+    pub(crate) struct Avx2(());
+
+    impl Avx2 {
+        pub fn detect() -> Option<Self> {
+            (is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"))
+                .then_some(Self(()))
+        }
+    }
+
+    impl Isa for Avx2 {
+        f8_plain!();
+
+        #[inline(always)]
+        fn fma(self, a: F8, b: F8, c: F8) -> F8 {
+            F8(per_lane!(|l| a.0[l].mul_add(b.0[l], c.0[l])))
+        }
+
+        #[inline(always)]
+        fn gather(self, base: &[f64], idx: &[u32; W]) -> F8 {
+            assert!(in_bounds(idx, base.len()), "gather index out of bounds");
+            let [lo, hi]: [__m128i; 2] = bytemuck::cast(*idx);
+            // SAFETY: `self` proves AVX2; every offset is in bounds of `base` and below
+            // 2^31 (checked above), so each lane reads an element of `base`.
+            let v: [__m256d; 2] = unsafe {
+                [
+                    _mm256_i32gather_pd::<8>(base.as_ptr(), lo),
+                    _mm256_i32gather_pd::<8>(base.as_ptr(), hi),
+                ]
+            };
+            bytemuck::cast(v)
+        }
+
+        #[inline(always)]
+        fn rsqrt(self, x: F8) -> F8 {
+            Baseline.rsqrt(x)
+        }
+
+        #[inline(always)]
+        fn recip(self, x: F8) -> F8 {
+            Baseline.recip(x)
+        }
+    }
+}
