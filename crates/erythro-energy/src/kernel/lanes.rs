@@ -159,8 +159,8 @@ pub(crate) trait Isa: Copy + Send + Sync {
     /// `a` where `m` holds, `b` elsewhere.
     fn select(self, m: Self::M, a: Self::V, b: Self::V) -> Self::V;
 
-    /// `base[idx[l]]` for each lane. Panics when an index is out of bounds.
-    fn gather(self, base: &[f64], idx: &[u32; W]) -> Self::V;
+    /// `rows[d][idx[l]]` for each row d and lane l. Panics when an index is out of bounds.
+    fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [Self::V; 3];
 
     /// 1/sqrt(x) for x > 0, to within a few ulp; unspecified for x <= 0 (callers select).
     fn rsqrt(self, x: Self::V) -> Self::V;
@@ -225,8 +225,9 @@ impl Isa for Baseline {
     }
 
     #[inline(always)]
-    fn gather(self, base: &[f64], idx: &[u32; W]) -> F8 {
-        F8(per_lane!(|l| base[idx[l] as usize]))
+    fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [F8; 3] {
+        let row = |d: usize| F8(per_lane!(|l| rows[d][idx[l] as usize]));
+        [row(0), row(1), row(2)]
     }
 
     #[inline(always)]
@@ -248,13 +249,19 @@ fn in_bounds(idx: &[u32; W], n: usize) -> bool {
     idx.iter().fold(true, |ok, &i| ok & (i < lim))
 }
 
+/// The length of the shortest of three rows.
+#[inline(always)]
+fn shortest(rows: [&[f64]; 3]) -> usize {
+    rows[0].len().min(rows[1].len()).min(rows[2].len())
+}
+
 #[cfg(target_arch = "x86_64")]
 pub(crate) use x86::{Avx2, Avx512};
 
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
-    use super::{Baseline, F8, Isa, M8, W, in_bounds};
+    use super::{Baseline, F8, Isa, M8, W, in_bounds, shortest};
     use std::arch::x86_64::*;
     use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
@@ -364,12 +371,13 @@ mod x86 {
         }
 
         #[inline(always)]
-        fn gather(self, base: &[f64], idx: &[u32; W]) -> Z8 {
-            assert!(in_bounds(idx, base.len()), "gather index out of bounds");
+        fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [Z8; 3] {
+            assert!(in_bounds(idx, shortest(rows)), "gather index out of bounds");
             let offsets: __m256i = bytemuck::cast(*idx);
-            // SAFETY: see the comment on this impl; every offset is in bounds of `base`
-            // and below 2^31 (checked above), so each lane reads an element of `base`.
-            Z8(unsafe { _mm512_i32gather_pd::<8>(offsets, base.as_ptr()) })
+            // SAFETY: see the comment on this impl; every offset is in bounds of every row
+            // and below 2^31 (checked above), so each lane reads an element of its row.
+            let row = |d: usize| Z8(unsafe { _mm512_i32gather_pd::<8>(offsets, rows[d].as_ptr()) });
+            [row(0), row(1), row(2)]
         }
 
         /// The 14-bit estimate and two Newton steps, y <- y (3/2 - x y^2 / 2): the relative
@@ -423,18 +431,22 @@ mod x86 {
         }
 
         #[inline(always)]
-        fn gather(self, base: &[f64], idx: &[u32; W]) -> F8 {
-            assert!(in_bounds(idx, base.len()), "gather index out of bounds");
+        fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [F8; 3] {
+            assert!(in_bounds(idx, shortest(rows)), "gather index out of bounds");
             let [lo, hi]: [__m128i; 2] = bytemuck::cast(*idx);
-            // SAFETY: `self` proves AVX2; every offset is in bounds of `base` and below
-            // 2^31 (checked above), so each lane reads an element of `base`.
-            let v: [__m256d; 2] = unsafe {
-                [
-                    _mm256_i32gather_pd::<8>(base.as_ptr(), lo),
-                    _mm256_i32gather_pd::<8>(base.as_ptr(), hi),
-                ]
+            // SAFETY: `self` proves AVX2; every offset is in bounds of every row and below
+            // 2^31 (checked above), so each lane reads an element of its row.
+            let row = |d: usize| -> F8 {
+                let base = rows[d].as_ptr();
+                let v: [__m256d; 2] = unsafe {
+                    [
+                        _mm256_i32gather_pd::<8>(base, lo),
+                        _mm256_i32gather_pd::<8>(base, hi),
+                    ]
+                };
+                bytemuck::cast(v)
             };
-            bytemuck::cast(v)
+            [row(0), row(1), row(2)]
         }
 
         #[inline(always)]

@@ -417,11 +417,7 @@ fn store3<I: Isa>(isa: I, a: [I::V; 3]) -> V3 {
 /// The three coordinates at `idx` of the three flat arrays `xs` (x, y, z).
 #[inline(always)]
 fn gather3<I: Isa>(isa: I, xs: [&[f64]; 3], idx: &[u32; W]) -> [I::V; 3] {
-    [
-        isa.gather(xs[0], idx),
-        isa.gather(xs[1], idx),
-        isa.gather(xs[2], idx),
-    ]
+    isa.gather3(xs, idx)
 }
 
 /// `a`, `a[W..]` and `a[2 W..]`: the x, y and z rows of blocked data as flat slices.
@@ -552,7 +548,9 @@ fn side_pass<I: Isa, const GRAD: bool>(
                     // (1 - c)/(1 + c) = (2 - cp)/cp
                     let f = (two - cp) * inv_cp * interior;
                     bend = isa.fma(len, f, bend);
-                    min_c = isa.min(isa.select(isa.gt(interior, zero), c, inf), min_c);
+                    // A boundary side names its own face (c = 1), a ghost has c = 0: neither
+                    // is ever folded, so the minimum needs no mask.
+                    min_c = isa.min(c, min_c);
                     dedl = isa.fma(half_k_b, f, dedl);
                     // d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2
                     let dedc = neg_k_b * len * inv_cp * inv_cp * interior;
@@ -595,13 +593,14 @@ fn side_pass<I: Isa, const GRAD: bool>(
         let mut gcc = cross3(isa, w, e1);
         let mut ga = [-(gb[0] + gcc[0]), -(gb[1] + gcc[1]), -(gb[2] + gcc[2])];
         if gc.sides {
-            // The face's share of s_e (x_a - x_b) for the sides (v0,v1), (v1,v2), (v2,v0).
-            let t0 = scale3(e1, s[0]);
-            let t1 = scale3(sub3(e1, e2), s[1]);
-            let t2 = scale3(e2, s[2]);
-            ga = sub3(ga, add3(t0, t2));
-            gb = add3(gb, add3(t0, t1));
-            gcc = sub3(add3(gcc, t2), t1);
+            // The face's share of s_e (x_a - x_b) for the sides (v0,v1), (v1,v2), (v2,v0):
+            // e1 = b - a, b - c = e1 - e2 and e2 = c - a.
+            let bc = sub3(e1, e2);
+            for d in 0..3 {
+                ga[d] = isa.fma(-e1[d], s[0], isa.fma(-e2[d], s[2], ga[d]));
+                gb[d] = isa.fma(e1[d], s[0], isa.fma(bc[d], s[1], gb[d]));
+                gcc[d] = isa.fma(e2[d], s[2], isa.fma(-bc[d], s[1], gcc[d]));
+            }
         }
         ga[2] += dz;
         gb[2] += dz;
