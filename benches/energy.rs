@@ -1,9 +1,11 @@
 //! Criterion benchmarks of the membrane energy: energy plus forces at 642 to 40,962 nodes,
 //! serial and parallel, and each term alone. Bench ids carry the mesh size (nodes).
 //!
-//! Run with `cargo bench --bench energy`. `serial` and `parallel` take the fastest passes
-//! the CPU has (AVX2 + FMA on most x86-64); `serial_portable` forces the portable ones. The 774-node case is the oracle's Fibonacci sphere
-//! (`../shared/reference/oracle/fib774`) and is skipped when that folder is absent.
+//! Run with `cargo bench --bench energy`. `serial` and `parallel` take the fastest build of
+//! the kernel the CPU has (AVX-512 where it has AVX-512 F and VL, else AVX2 + FMA, else
+//! portable); `serial_avx2` is limited to AVX2 and `serial_portable` to the portable code.
+//! The 774-node case is the oracle's Fibonacci sphere (`../shared/reference/oracle/fib774`)
+//! and is skipped when that folder is absent.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use erythro::energy::{Model, Moduli, Parallelism};
@@ -97,13 +99,20 @@ fn bench_total(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("energy_only_serial", n), &x, |b, x| {
             b.iter(|| model.energy(black_box(x), &mut ws))
         });
-        // The portable passes, as on a CPU without AVX2 and FMA.
+        // The AVX2 build, as on a CPU without AVX-512, and the portable one, as on a CPU
+        // without AVX2 and FMA.
         let mut grad = vec![Vector3::zeros(); n];
-        erythro::energy::force_baseline(true);
-        g.bench_with_input(BenchmarkId::new("serial_portable", n), &x, |b, x| {
-            b.iter(|| model.energy_and_gradient_into(black_box(x), &mut grad, &mut ws))
-        });
-        erythro::energy::force_baseline(false);
+        let limits: [(&str, fn()); 2] = [
+            ("serial_avx2", || erythro::energy::force_avx2(true)),
+            ("serial_portable", || erythro::energy::force_baseline(true)),
+        ];
+        for (label, limit) in limits {
+            limit();
+            g.bench_with_input(BenchmarkId::new(label, n), &x, |b, x| {
+                b.iter(|| model.energy_and_gradient_into(black_box(x), &mut grad, &mut ws))
+            });
+            erythro::energy::force_baseline(false);
+        }
     }
     g.finish();
 }

@@ -167,6 +167,10 @@ pub(crate) trait Isa: Copy + Send + Sync {
 
     /// 1/x for finite x > 0, to within a few ulp.
     fn recip(self, x: Self::V) -> Self::V;
+
+    /// Runs `f` compiled for this instruction set: a closure passed to another thread (a
+    /// rayon task) does not inherit the target features of the function that made it.
+    fn vectorize<R>(self, f: impl FnOnce() -> R) -> R;
 }
 
 /// The methods of an [`Isa`] on [`F8`] arrays that are plain code on every CPU.
@@ -238,6 +242,11 @@ impl Isa for Baseline {
     #[inline(always)]
     fn recip(self, x: F8) -> F8 {
         F8(per_lane!(|l| 1.0 / x.0[l]))
+    }
+
+    #[inline(always)]
+    fn vectorize<R>(self, f: impl FnOnce() -> R) -> R {
+        f()
     }
 }
 
@@ -380,6 +389,17 @@ mod x86 {
             [row(0), row(1), row(2)]
         }
 
+        #[inline(always)]
+        fn vectorize<R>(self, f: impl FnOnce() -> R) -> R {
+            #[target_feature(enable = "avx512f,avx512vl,fma")]
+            #[inline]
+            fn run<R>(f: impl FnOnce() -> R) -> R {
+                f()
+            }
+            // SAFETY: see the comment on this impl.
+            unsafe { run(f) }
+        }
+
         /// The 14-bit estimate and two Newton steps, y <- y (3/2 - x y^2 / 2): the relative
         /// error goes 2^-14 -> 2^-27 -> 2^-53.
         #[inline(always)]
@@ -457,6 +477,17 @@ mod x86 {
         #[inline(always)]
         fn recip(self, x: F8) -> F8 {
             Baseline.recip(x)
+        }
+
+        #[inline(always)]
+        fn vectorize<R>(self, f: impl FnOnce() -> R) -> R {
+            #[target_feature(enable = "avx2,fma")]
+            #[inline]
+            fn run<R>(f: impl FnOnce() -> R) -> R {
+                f()
+            }
+            // SAFETY: `self` proves AVX2 and FMA.
+            unsafe { run(f) }
         }
     }
 }

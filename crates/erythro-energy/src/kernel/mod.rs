@@ -741,40 +741,32 @@ struct Args<'a, 'g> {
     parallel: bool,
 }
 
-// The only unsafe calls of the kernel: into the passes compiled for AVX-512 or AVX2, which
-// is sound exactly when the CPU has those features, as the `lanes` tokens prove.
-
-#[allow(unsafe_code)]
+/// Runs [`evaluate_with`] on the best instruction set that the CPU has and [`ISA_LIMIT`]
+/// allows.
 fn dispatch(args: Args<'_, '_>) -> Evaluation {
     #[cfg(target_arch = "x86_64")]
     {
         let limit = ISA_LIMIT.load(std::sync::atomic::Ordering::Relaxed);
+        // The closures are inlined into the target-feature functions of `vectorize`, so
+        // that the whole kernel is compiled for that instruction set.
         if limit == 0
             && let Some(isa) = lanes::Avx512::detect()
         {
-            // SAFETY: `isa` exists only when the CPU has AVX-512 F, VL and FMA.
-            return unsafe { evaluate_avx512(isa, args) };
+            return isa.vectorize(
+                #[inline(always)]
+                || evaluate_with(isa, args),
+            );
         }
         if limit <= 1
             && let Some(isa) = lanes::Avx2::detect()
         {
-            // SAFETY: `isa` exists only when the CPU has AVX2 and FMA.
-            return unsafe { evaluate_avx2(isa, args) };
+            return isa.vectorize(
+                #[inline(always)]
+                || evaluate_with(isa, args),
+            );
         }
     }
     evaluate_with(Baseline, args)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,fma")]
-fn evaluate_avx512(isa: lanes::Avx512, args: Args<'_, '_>) -> Evaluation {
-    evaluate_with(isa, args)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn evaluate_avx2(isa: lanes::Avx2, args: Args<'_, '_>) -> Evaluation {
-    evaluate_with(isa, args)
 }
 
 /// Blocks per rayon task for `n` blocks on the current pool.
@@ -801,7 +793,12 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
             .par_chunks_mut(cs)
             .zip(ws.tmp.par_chunks_mut(cs))
             .enumerate()
-            .map(|(c, (normals, tmp))| face_pass(isa, prep, k.k_local, xf, c * cs, normals, tmp))
+            .map(|(c, (normals, tmp))| {
+                isa.vectorize(
+                    #[inline(always)]
+                    || face_pass(isa, prep, k.k_local, xf, c * cs, normals, tmp),
+                )
+            })
             .reduce(|| FaceSums::ZERO, FaceSums::merge)
     } else {
         face_pass(isa, prep, k.k_local, xf, 0, &mut ws.normals, &mut ws.tmp)
@@ -852,11 +849,25 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
             .map(|(c, corners)| {
                 let r = c * cs..c * cs + corners.len();
                 let (n, t) = (&normals[r.clone()], &tmp[r]);
-                if with_grad {
-                    side_pass::<I, true>(isa, prep, &gc, all_normals, n, t, c * cs, corners)
-                } else {
-                    side_pass::<I, false>(isa, prep, &gc, all_normals, n, t, c * cs, corners)
-                }
+                isa.vectorize(
+                    #[inline(always)]
+                    || {
+                        if with_grad {
+                            side_pass::<I, true>(isa, prep, &gc, all_normals, n, t, c * cs, corners)
+                        } else {
+                            side_pass::<I, false>(
+                                isa,
+                                prep,
+                                &gc,
+                                all_normals,
+                                n,
+                                t,
+                                c * cs,
+                                corners,
+                            )
+                        }
+                    },
+                )
             })
             .reduce(|| SideSums::ZERO, SideSums::merge)
     } else if with_grad {
@@ -884,7 +895,10 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
                 .zip(out.par_chunks_mut(3 * W * cv))
                 .enumerate()
                 .map(|(c, (sums, out))| {
-                    vertex_pass(isa, prep, all_corners, c * cv, sums);
+                    isa.vectorize(
+                        #[inline(always)]
+                        || vertex_pass(isa, prep, all_corners, c * cv, sums),
+                    );
                     write_gradient(sums, out, mode)
                 })
                 .reduce(|| true, |a, b| a && b)
