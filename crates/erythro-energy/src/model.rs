@@ -14,7 +14,7 @@ use std::sync::Arc;
 ///
 /// Measured with `cargo bench --bench energy` on the 2-core development machine: see
 /// `docs/model.md`.
-pub const PARALLEL_THRESHOLD: usize = 20_000;
+pub const PARALLEL_THRESHOLD: usize = 4_000;
 
 /// Which evaluation path a [`Model`] uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -543,17 +543,17 @@ fn side_pass<I: Isa, const GRAD: bool>(
                     let interior = isa.load(prep.interior[b][k]);
                     let m = gather3(isa, ns, &prep.nb[b][k]);
                     let c = dot3(isa, n, m);
-                    let cp = isa.max(one + c, fold);
-                    let inv_cp = isa.recip(cp);
-                    // (1 - c)/(1 + c) = (2 - cp)/cp
-                    let f = (two - cp) * inv_cp * interior;
+                    let inv_cp = isa.recip(isa.max(one + c, fold));
+                    // (1 - c)/(1 + c) = 2/(1 + c) - 1, zero off the hinges.
+                    let t = inv_cp * interior;
+                    let f = isa.fma(two, t, -interior);
                     bend = isa.fma(len, f, bend);
                     // A boundary side names its own face (c = 1), a ghost has c = 0: neither
                     // is ever folded, so the minimum needs no mask.
                     min_c = isa.min(c, min_c);
                     dedl = isa.fma(half_k_b, f, dedl);
                     // d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2
-                    let dedc = neg_k_b * len * inv_cp * inv_cp * interior;
+                    let dedc = neg_k_b * len * inv_cp * t;
                     if GRAD {
                         for d in 0..3 {
                             sum_n[d] = isa.fma(dedc, m[d], sum_n[d]);
