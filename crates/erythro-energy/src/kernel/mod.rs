@@ -271,8 +271,6 @@ pub struct Workspace {
     /// Per face block and corner: the gradient (J/m) the corner receives from the face;
     /// then one block of zeros.
     corners: Vec<[V3; 3]>,
-    /// Per vertex block: the gradient (J/m) of its eight vertices.
-    vertex_sums: Vec<V3>,
     area: f64,
     volume: f64,
 }
@@ -290,9 +288,6 @@ impl Workspace {
             self.normals = vec![[F8::ZERO; 3]; nfb];
             self.tmp = vec![FaceTmp::default(); nfb];
             self.corners = vec![[[F8::ZERO; 3]; 3]; nfb + 1];
-        }
-        if self.vertex_sums.len() != prep.n_vertex_blocks() {
-            self.vertex_sums = vec![[F8::ZERO; 3]; prep.n_vertex_blocks()];
         }
     }
 
@@ -615,40 +610,49 @@ fn side_pass<I: Isa, const GRAD: bool>(
 }
 
 /// Pass 3 over the vertex blocks from `vb0` on: each vertex's sum of its corner gradients,
-/// into `sums` (one entry per block, eight vertices in structure of arrays).
+/// written to (or added to) `out`, the flat gradient of those vertices. Returns `false`
+/// when an entry of `out` is not finite.
 #[inline(always)]
-fn vertex_pass<I: Isa>(isa: I, prep: &Prepared, all_corners: &[f64], vb0: usize, sums: &mut [V3]) {
+fn vertex_pass<I: Isa>(
+    isa: I,
+    prep: &Prepared,
+    all_corners: &[f64],
+    vb0: usize,
+    out: &mut [f64],
+    mode: GradMode,
+) -> bool {
     let cs = rows(all_corners);
-    for (j, o) in sums.iter_mut().enumerate() {
+    let zero = isa.splat(0.0);
+    let mut probe = F8::ZERO;
+    for (j, chunk) in out.chunks_mut(3 * W).enumerate() {
         let vb = vb0 + j;
         let range = prep.slot_start[vb] as usize..prep.slot_start[vb + 1] as usize;
-        let zero = isa.splat(0.0);
         let mut g = [zero; 3];
         for idx in &prep.slots[range] {
             g = add3(g, gather3(isa, cs, idx));
         }
-        *o = store3(isa, g);
-    }
-}
-
-/// Writes (or adds) the vertex sums of blocks `vb0..` to `out`, the flat gradient of their
-/// vertices. Returns `false` when an entry of `out` is not finite.
-fn write_gradient(sums: &[V3], out: &mut [f64], mode: GradMode) -> bool {
-    // x * 0 is 0 for a finite x and NaN otherwise.
-    let mut probe = 0.0;
-    for (v, o) in out.chunks_exact_mut(3).enumerate() {
-        let s = &sums[v / W];
-        for d in 0..3 {
-            let g = s[d].0[v % W];
-            o[d] = if mode == GradMode::Overwrite {
-                g
+        let points = isa.interleave3(g);
+        let mut sum = [F8::ZERO; 3];
+        for (k, (o, &p)) in chunk.chunks_mut(W).zip(&points).enumerate() {
+            if let Ok(o) = <&mut [f64; W]>::try_from(&mut *o) {
+                // A whole block of eight coordinates.
+                let v = if mode == GradMode::Overwrite { p } else { F8(*o) + p };
+                *o = v.0;
+                sum[k] = v;
             } else {
-                o[d] + g
-            };
-            probe += o[d] * 0.0;
+                // The last, partial block.
+                for (i, (o, p)) in o.iter_mut().zip(p.0).enumerate() {
+                    *o = if mode == GradMode::Overwrite { p } else { *o + p };
+                    sum[k].0[i] = *o;
+                }
+            }
+        }
+        // x * 0 is 0 for a finite x and NaN otherwise.
+        for v in sum {
+            probe += v * F8::ZERO;
         }
     }
-    probe == 0.0
+    probe.sum() == 0.0
 }
 
 /// Whether [`evaluate`] overwrites the caller's gradient buffer or adds to it.
@@ -890,21 +894,17 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         let out: &mut [f64] = bytemuck::cast_slice_mut(grad);
         gradient_finite = if parallel {
             let cv = task_blocks(prep.n_vertex_blocks());
-            ws.vertex_sums
-                .par_chunks_mut(cv)
-                .zip(out.par_chunks_mut(3 * W * cv))
+            out.par_chunks_mut(3 * W * cv)
                 .enumerate()
-                .map(|(c, (sums, out))| {
+                .map(|(c, out)| {
                     isa.vectorize(
                         #[inline(always)]
-                        || vertex_pass(isa, prep, all_corners, c * cv, sums),
-                    );
-                    write_gradient(sums, out, mode)
+                        || vertex_pass(isa, prep, all_corners, c * cv, out, mode),
+                    )
                 })
                 .reduce(|| true, |a, b| a && b)
         } else {
-            vertex_pass(isa, prep, all_corners, 0, &mut ws.vertex_sums);
-            write_gradient(&ws.vertex_sums, out, mode)
+            vertex_pass(isa, prep, all_corners, 0, out, mode)
         };
     }
 
