@@ -627,22 +627,37 @@ fn vertex_pass<I: Isa>(
     for (j, chunk) in out.chunks_mut(3 * W).enumerate() {
         let vb = vb0 + j;
         let range = prep.slot_start[vb] as usize..prep.slot_start[vb + 1] as usize;
-        let mut g = [zero; 3];
-        for idx in &prep.slots[range] {
-            g = add3(g, gather3(isa, cs, idx));
+        // Two sums, over the even and the odd slots, for two chains of additions.
+        let (mut g, mut h) = ([zero; 3], [zero; 3]);
+        let mut pairs = prep.slots[range].chunks_exact(2);
+        for pair in &mut pairs {
+            g = add3(g, gather3(isa, cs, &pair[0]));
+            h = add3(h, gather3(isa, cs, &pair[1]));
         }
+        if let [last] = pairs.remainder() {
+            g = add3(g, gather3(isa, cs, last));
+        }
+        let g = add3(g, h);
         let points = isa.interleave3(g);
         let mut sum = [F8::ZERO; 3];
         for (k, (o, &p)) in chunk.chunks_mut(W).zip(&points).enumerate() {
             if let Ok(o) = <&mut [f64; W]>::try_from(&mut *o) {
                 // A whole block of eight coordinates.
-                let v = if mode == GradMode::Overwrite { p } else { F8(*o) + p };
+                let v = if mode == GradMode::Overwrite {
+                    p
+                } else {
+                    F8(*o) + p
+                };
                 *o = v.0;
                 sum[k] = v;
             } else {
                 // The last, partial block.
                 for (i, (o, p)) in o.iter_mut().zip(p.0).enumerate() {
-                    *o = if mode == GradMode::Overwrite { p } else { *o + p };
+                    *o = if mode == GradMode::Overwrite {
+                        p
+                    } else {
+                        *o + p
+                    };
                     sum[k].0[i] = *o;
                 }
             }
