@@ -586,18 +586,19 @@ fn side_pass<I: Isa, const GRAD: bool>(
         // d(W . (e1 x e2)) = (e2 x W) . de1 + (W x e1) . de2
         let mut gb = cross3(isa, e2, w);
         let mut gcc = cross3(isa, w, e1);
-        let mut ga = [-(gb[0] + gcc[0]), -(gb[1] + gcc[1]), -(gb[2] + gcc[2])];
         if gc.sides {
             // The face's share of s_e (x_a - x_b) for the sides (v0,v1), (v1,v2), (v2,v0):
             // e1 = b - a, b - c = e1 - e2 and e2 = c - a.
             let bc = sub3(e1, e2);
             for d in 0..3 {
-                ga[d] = isa.fma(-e1[d], s[0], isa.fma(-e2[d], s[2], ga[d]));
                 gb[d] = isa.fma(e1[d], s[0], isa.fma(bc[d], s[1], gb[d]));
                 gcc[d] = isa.fma(e2[d], s[2], isa.fma(-bc[d], s[1], gcc[d]));
             }
         }
-        ga[2] += dz;
+        // Both parts above move the three corners by forces that sum to zero (the face's
+        // normal and its sides do not change under a translation), so a = -(b + c); the
+        // prism-volume part dz moves all three alike.
+        let ga = [-(gb[0] + gcc[0]), -(gb[1] + gcc[1]), dz - (gb[2] + gcc[2])];
         gb[2] += dz;
         gcc[2] += dz;
         corners[j] = [store3(isa, ga), store3(isa, gb), store3(isa, gcc)];
