@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 /// Meshes with at least this many vertices use the rayon path under [`Parallelism::Auto`].
 ///
-/// Measured with `cargo bench --bench energy` on the 2-core development machine: see
+/// Measured on the 2-core development machine (two threads win from about 4,000 nodes): see
 /// `docs/model.md`.
 pub const PARALLEL_THRESHOLD: usize = 4_000;
 

@@ -1,17 +1,22 @@
-//! Eight f64 lanes, and the few operations whose best form depends on the CPU.
+//! Eight f64 lanes, and the vector operations of the kernel per instruction set.
 //!
-//! The kernel is written once, on [`F8`] values: plain arrays of eight `f64` whose
-//! arithmetic is ordinary Rust, which the compiler turns into vector instructions of
-//! whatever width the enclosing function is compiled for. What plain code cannot express
-//! well is behind the [`Isa`] trait: a fused multiply-add, an indexed load (gather), and
-//! 1/sqrt(x) and 1/x. [`Baseline`] does them in portable code; on x86-64, [`Avx512`] uses
-//! the hardware gather and the 14-bit estimates refined by two Newton steps, and [`Avx2`]
-//! the AVX2 gather. The kernel is instantiated once per implementation, inside a function
-//! compiled with that implementation's target features (see `dispatch` in the parent).
+//! The kernel is written once against the [`Isa`] trait: eight-lane values `Isa::V` with
+//! arithmetic operators, and methods for what depends on the CPU (fused multiply-add, min,
+//! max, compare and select, a gather of eight indices, 1/sqrt(x) and 1/x, interleaving three
+//! coordinate registers into points). Values cross to and from memory as [`F8`] blocks.
+//! Three implementations:
+//! - [`Baseline`]: portable code on `[f64; 8]` arrays, exact square root and division;
+//! - `Avx512` (x86-64): one `__m512d` per value, hardware gathers, and the 14-bit
+//!   `rsqrt14`/`rcp14` estimates refined by two Newton steps;
+//! - `Avx2` (x86-64): the portable arrays compiled for AVX2 + FMA, with the AVX2 gather.
 //!
-//! A value of [`Avx512`] or [`Avx2`] exists only when the running CPU has their
-//! features: their one constructor checks. That is what makes their intrinsics sound, and
-//! it is the only `unsafe` argument of this module.
+//! [`Isa::vectorize`] runs a closure inside a function compiled with the implementation's
+//! target features, so the whole kernel is instantiated once per instruction set.
+//!
+//! A value of `Avx512` or `Avx2`, and an AVX-512 register value, exists only when the
+//! running CPU has their features: the tokens' one constructor checks. That is what makes
+//! their intrinsics sound, and it is the only `unsafe` argument of this module (and of the
+//! workspace).
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 

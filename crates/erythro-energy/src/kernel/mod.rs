@@ -18,11 +18,11 @@
 //!   three sides, W_f, and the gradient each corner receives from the face.
 //! - Pass 3 (vertices): each vertex adds the corner gradients of its faces.
 //!
-//! Layout, for speed (`docs/model.md`, "Kernel"): faces and vertices are processed in
+//! Layout, for speed (`docs/model.md`, "Implementation"): faces and vertices are processed in
 //! blocks of [`W`] = 8 lanes, structure of arrays within a block, with zero-geometry ghosts
-//! padding the last block. The passes are written once on [`lanes::F8`] values and
-//! compiled per instruction set: AVX-512 or AVX2 with FMA where the CPU has them, portable
-//! code otherwise (`lanes`); the variants agree to round-off (tested in `tests/isa.rs`).
+//! padding the last block. The passes are written once against [`lanes::Isa`] and compiled
+//! per instruction set: AVX-512 or AVX2 with FMA where the CPU has them, portable code
+//! otherwise (`lanes`); the variants agree to round-off (tested in `tests/isa.rs`).
 //!
 //! The parallel path runs the same passes on contiguous block ranges.
 
