@@ -370,6 +370,13 @@ struct GradCoeffs {
     sides: bool,
 }
 
+impl GradCoeffs {
+    /// `true` when every term is on.
+    fn all(&self) -> bool {
+        self.sides && self.bending && self.area_terms && self.volume
+    }
+}
+
 #[inline(always)]
 fn sub3<V: Copy + Sub<Output = V>>(a: [V; 3], b: [V; 3]) -> [V; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
@@ -494,18 +501,40 @@ fn face_pass<I: Isa>(
     }
 }
 
+/// [`side_pass`] specialised for "with gradient" and for "every term on" (its branches then
+/// fold away).
+#[inline(always)]
+fn side_pass_for<I: Isa>(
+    with_grad: bool,
+    args: SideArgs<'_, I>,
+    corners: &mut [[V3; 3]],
+) -> SideSums {
+    match (with_grad, args.2.all()) {
+        (true, true) => side_pass::<I, true, true>(args, corners),
+        (true, false) => side_pass::<I, true, false>(args, corners),
+        (false, true) => side_pass::<I, false, true>(args, corners),
+        (false, false) => side_pass::<I, false, false>(args, corners),
+    }
+}
+
+/// The inputs of [`side_pass`]: the instruction set, the model, the coefficients, all unit
+/// normals (flat), and the normals, pass-1 results and first index of the blocks to do.
+type SideArgs<'a, I> = (
+    I,
+    &'a Prepared,
+    &'a GradCoeffs,
+    &'a [f64],
+    &'a [V3],
+    &'a [FaceTmp],
+    usize,
+);
+
 /// Pass 2 over the face blocks from `b0` on: the sides' stretching and bending energies
 /// and, with `GRAD`, each corner's gradient from the face into `corners`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
-fn side_pass<I: Isa, const GRAD: bool>(
-    isa: I,
-    prep: &Prepared,
-    gc: &GradCoeffs,
-    all_normals: &[f64],
-    normals: &[V3],
-    tmp: &[FaceTmp],
-    b0: usize,
+#[allow(clippy::needless_range_loop)]
+fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
+    (isa, prep, gc, all_normals, normals, tmp, b0): SideArgs<'_, I>,
     corners: &mut [[V3; 3]],
 ) -> SideSums {
     let zero = isa.splat(0.0);
@@ -519,6 +548,11 @@ fn side_pass<I: Isa, const GRAD: bool>(
     let half_de_da = isa.splat(gc.half_de_da);
     let de_dv6 = isa.splat(gc.de_dv6);
     let (mut stretch, mut bend, mut min_c) = (zero, zero, inf);
+    // With ALL (every term on, the model's usual case) the flags are constants.
+    let sides = ALL || gc.sides;
+    let bending = ALL || gc.bending;
+    let area_terms = ALL || gc.area_terms;
+    let volume = ALL || gc.volume;
     let ns = rows(all_normals);
     for j in 0..tmp.len() {
         let b = b0 + j;
@@ -527,28 +561,28 @@ fn side_pass<I: Isa, const GRAD: bool>(
         let mut s = [zero; 3];
         let mut sum_n = [zero; 3];
         let mut sum_c = zero;
-        if gc.sides {
+        if sides {
             for k in 0..3 {
                 let len = isa.load(t.len[k]);
                 let dl = len - isa.load(prep.l0[b][k]);
                 let share = isa.load(prep.share[b][k]);
                 stretch = isa.fma(share * dl, dl, stretch);
                 let mut dedl = k_s * dl;
-                if gc.bending {
+                if bending {
                     let interior = isa.load(prep.interior[b][k]);
                     let m = gather3(isa, ns, &prep.nb[b][k]);
                     let c = dot3(isa, n, m);
                     let inv_cp = isa.recip(isa.max(one + c, fold));
                     // (1 - c)/(1 + c) = 2/(1 + c) - 1, zero off the hinges.
-                    let t = inv_cp * interior;
-                    let f = isa.fma(two, t, -interior);
+                    let hinge = inv_cp * interior;
+                    let f = isa.fma(two, hinge, -interior);
                     bend = isa.fma(len, f, bend);
                     // A boundary side names its own face (c = 1), a ghost has c = 0: neither
                     // is ever folded, so the minimum needs no mask.
                     min_c = isa.min(c, min_c);
                     dedl = isa.fma(half_k_b, f, dedl);
                     // d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2
-                    let dedc = neg_k_b * len * inv_cp * t;
+                    let dedc = neg_k_b * len * inv_cp * hinge;
                     if GRAD {
                         for d in 0..3 {
                             sum_n[d] = isa.fma(dedc, m[d], sum_n[d]);
@@ -563,11 +597,11 @@ fn side_pass<I: Isa, const GRAD: bool>(
             continue;
         }
         let mut w = [zero; 3];
-        if gc.area_terms {
+        if area_terms {
             // dA_f/dN_f = n / 2
             w = scale3(n, half_de_da + isa.load(t.q));
         }
-        if gc.bending {
+        if bending {
             // dc/dN_1 = (n_2 - c n_1) / |N_1|, summed over the three sides:
             // sum(dE/dc n_other) - n sum(dE/dc c).
             let inv_n = isa.load(t.inv_n);
@@ -577,7 +611,7 @@ fn side_pass<I: Isa, const GRAD: bool>(
             }
         }
         let mut dz = zero;
-        if gc.volume {
+        if volume {
             // V_f = N_z (z_a + z_b + z_c) / 6
             w[2] = isa.fma(de_dv6, isa.load(t.zsum), w[2]);
             dz = de_dv6 * isa.load(t.nz);
@@ -586,7 +620,7 @@ fn side_pass<I: Isa, const GRAD: bool>(
         // d(W . (e1 x e2)) = (e2 x W) . de1 + (W x e1) . de2
         let mut gb = cross3(isa, e2, w);
         let mut gcc = cross3(isa, w, e1);
-        if gc.sides {
+        if sides {
             // The face's share of s_e (x_a - x_b) for the sides (v0,v1), (v1,v2), (v2,v0):
             // e1 = b - a, b - c = e1 - e2 and e2 = c - a.
             let bc = sub3(e1, e2);
@@ -872,29 +906,23 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
                 isa.vectorize(
                     #[inline(always)]
                     || {
-                        if with_grad {
-                            side_pass::<I, true>(isa, prep, &gc, all_normals, n, t, c * cs, corners)
-                        } else {
-                            side_pass::<I, false>(
-                                isa,
-                                prep,
-                                &gc,
-                                all_normals,
-                                n,
-                                t,
-                                c * cs,
-                                corners,
-                            )
-                        }
+                        side_pass_for(
+                            with_grad,
+                            (isa, prep, &gc, all_normals, n, t, c * cs),
+                            corners,
+                        )
                     },
                 )
             })
             .reduce(|| SideSums::ZERO, SideSums::merge)
-    } else if with_grad {
-        let corners = &mut ws.corners[..nfb];
-        side_pass::<I, true>(isa, prep, &gc, all_normals, normals, tmp, 0, corners)
     } else {
-        side_pass::<I, false>(isa, prep, &gc, all_normals, normals, tmp, 0, &mut [])
+        let args = (isa, prep, &gc, all_normals, &normals[..], &tmp[..], 0);
+        let corners: &mut [[V3; 3]] = if with_grad {
+            &mut ws.corners[..nfb]
+        } else {
+            &mut []
+        };
+        side_pass_for(with_grad, args, corners)
     };
     if k.k_s > 0.0 {
         energies.e_s = 0.5 * k.k_s * ss.stretch.sum();
