@@ -658,7 +658,7 @@ fn vertex_pass<I: Isa>(
 ) -> bool {
     let cs = rows(all_corners);
     let zero = isa.splat(0.0);
-    let mut probe = F8::ZERO;
+    let mut probe = zero;
     for (j, chunk) in out.chunks_mut(3 * W).enumerate() {
         let vb = vb0 + j;
         let range = prep.slot_start[vb] as usize..prep.slot_start[vb + 1] as usize;
@@ -674,35 +674,34 @@ fn vertex_pass<I: Isa>(
         }
         let g = add3(g, h);
         let points = isa.interleave3(g);
-        let mut sum = [F8::ZERO; 3];
-        for (k, (o, &p)) in chunk.chunks_mut(W).zip(&points).enumerate() {
-            if let Ok(o) = <&mut [f64; W]>::try_from(&mut *o) {
-                // A whole block of eight coordinates.
-                let v = if mode == GradMode::Overwrite {
-                    p
-                } else {
-                    F8(*o) + p
-                };
-                *o = v.0;
-                sum[k] = v;
-            } else {
-                // The last, partial block.
-                for (i, (o, p)) in o.iter_mut().zip(p.0).enumerate() {
-                    *o = if mode == GradMode::Overwrite {
-                        p
-                    } else {
-                        *o + p
-                    };
-                    sum[k].0[i] = *o;
-                }
-            }
-        }
         // x * 0 is 0 for a finite x and NaN otherwise.
-        for v in sum {
-            probe += v * F8::ZERO;
+        if let Ok(o) = <&mut [f64; 3 * W]>::try_from(&mut *chunk) {
+            // A whole block: 24 coordinates in three unaligned vector stores.
+            for (dst, &p) in o.chunks_exact_mut(W).zip(&points) {
+                let dst: &mut [f64; W] = dst.try_into().expect("eight coordinates");
+                let mut v = isa.load(p);
+                if mode == GradMode::Accumulate {
+                    v += isa.load(F8(*dst));
+                }
+                *dst = isa.store(v).0;
+                probe = isa.fma(v, zero, probe);
+            }
+        } else {
+            // The last, partial block.
+            let mut tail = F8::ZERO;
+            let flat: &[f64] = bytemuck::cast_slice(&points);
+            for (i, (o, p)) in chunk.iter_mut().zip(flat).enumerate() {
+                *o = if mode == GradMode::Overwrite {
+                    *p
+                } else {
+                    *o + p
+                };
+                tail.0[i % W] += *o * 0.0;
+            }
+            probe += isa.load(tail);
         }
     }
-    probe.sum() == 0.0
+    isa.store(probe).sum() == 0.0
 }
 
 /// Whether [`evaluate`] overwrites the caller's gradient buffer or adds to it.
