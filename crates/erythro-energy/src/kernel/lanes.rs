@@ -276,6 +276,7 @@ impl Isa for Baseline {
 
 /// `true` when every index is below `min(n, i32::MAX)`: the hardware gathers take signed
 /// 32-bit offsets.
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn in_bounds(idx: &[u32; W], n: usize) -> bool {
     let lim = n.min(i32::MAX as usize) as u32;
@@ -283,6 +284,7 @@ fn in_bounds(idx: &[u32; W], n: usize) -> bool {
 }
 
 /// The length of the shortest of three rows.
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn shortest(rows: [&[f64]; 3]) -> usize {
     rows[0].len().min(rows[1].len()).min(rows[2].len())
