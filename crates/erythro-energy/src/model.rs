@@ -1,7 +1,7 @@
 //! The membrane model: the enabled terms, evaluated together.
 
 use crate::error::EnergyError;
-use crate::kernel::{self, Coeffs, GradMode, Prepared, Workspace};
+use crate::kernel::{self, GradMode, Prepared, Workspace};
 use crate::moduli::Moduli;
 use crate::reference::ReferenceState;
 use crate::status::{Evaluation, Status};
@@ -59,7 +59,6 @@ pub enum Parallelism {
 pub struct Model {
     prep: Arc<Prepared>,
     moduli: Moduli,
-    coeffs: Coeffs,
     parallelism: Parallelism,
     parallel: bool,
     stretching: Option<Stretching>,
@@ -119,47 +118,43 @@ impl Model {
             Parallelism::Parallel => true,
             Parallelism::Auto => prep.n_vertices >= PARALLEL_THRESHOLD,
         };
-        let zero = Coeffs::default();
-        let core = |c: Coeffs| TermCore {
+        // Each term runs the kernel with only its own modulus on.
+        let off = Moduli {
+            k_s: 0.0,
+            k_b: 0.0,
+            k_area: 0.0,
+            k_local: 0.0,
+            k_v: 0.0,
+            ..moduli
+        };
+        let core = |m: Moduli| TermCore {
             prep: prep.clone(),
-            coeffs: c,
+            moduli: m,
             parallel,
         };
         let m = moduli;
         let stretching = (m.k_s > 0.0).then(|| Stretching {
-            core: core(Coeffs { k_s: m.k_s, ..zero }),
+            core: core(Moduli { k_s: m.k_s, ..off }),
         });
         let bending = (m.k_b > 0.0).then(|| Bending {
-            core: core(Coeffs { k_b: m.k_b, ..zero }),
+            core: core(Moduli { k_b: m.k_b, ..off }),
         });
         let global_area = (m.k_area > 0.0).then(|| GlobalArea {
-            core: core(Coeffs {
+            core: core(Moduli {
                 k_area: m.k_area,
-                ..zero
+                ..off
             }),
         });
         let local_area = (m.k_local > 0.0).then(|| LocalArea {
-            core: core(Coeffs {
+            core: core(Moduli {
                 k_local: m.k_local,
-                ..zero
+                ..off
             }),
         });
         let volume = (m.k_v > 0.0).then(|| Volume {
-            core: core(Coeffs {
-                k_v: m.k_v,
-                v0: m.v0,
-                ..zero
-            }),
+            core: core(Moduli { k_v: m.k_v, ..off }),
         });
         Self {
-            coeffs: Coeffs {
-                k_s: m.k_s,
-                k_b: m.k_b,
-                k_area: m.k_area,
-                k_local: m.k_local,
-                k_v: m.k_v,
-                v0: m.v0,
-            },
             prep,
             moduli,
             parallelism,
@@ -242,7 +237,7 @@ impl Model {
         ws: &mut Workspace,
     ) -> Evaluation {
         let g = Some((grad, GradMode::Overwrite));
-        kernel::evaluate(&self.prep, &self.coeffs, x, g, ws, self.parallel)
+        kernel::evaluate(&self.prep, &self.moduli, x, g, ws, self.parallel)
     }
 
     /// Energies, with the gradient dE/dx (J/m) added to `grad`.
@@ -253,7 +248,7 @@ impl Model {
         ws: &mut Workspace,
     ) -> Evaluation {
         let g = Some((grad, GradMode::Accumulate));
-        kernel::evaluate(&self.prep, &self.coeffs, x, g, ws, self.parallel)
+        kernel::evaluate(&self.prep, &self.moduli, x, g, ws, self.parallel)
     }
 
     /// The gradient dE/dx (J/m) only; `grad` is overwritten.
@@ -268,6 +263,6 @@ impl Model {
 
     /// Energies only.
     pub fn energy(&self, x: &[Point3<f64>], ws: &mut Workspace) -> Evaluation {
-        kernel::evaluate(&self.prep, &self.coeffs, x, None, ws, self.parallel)
+        kernel::evaluate(&self.prep, &self.moduli, x, None, ws, self.parallel)
     }
 }

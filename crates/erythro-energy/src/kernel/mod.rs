@@ -26,6 +26,7 @@
 //!
 //! The parallel path runs the same passes on contiguous block ranges.
 
+use crate::moduli::Moduli;
 use crate::reference::ReferenceState;
 use crate::status::{Evaluation, Status, TermEnergies};
 use erythro_mesh::nalgebra::{Point3, Vector3};
@@ -223,21 +224,10 @@ impl Prepared {
     }
 }
 
-/// The moduli of the terms one evaluation includes; 0 switches a term off.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub(crate) struct Coeffs {
-    pub k_s: f64,
-    pub k_b: f64,
-    pub k_area: f64,
-    pub k_local: f64,
-    pub k_v: f64,
-    pub v0: f64,
-}
-
-impl Coeffs {
-    fn needs_faces(&self) -> bool {
-        self.k_b > 0.0 || self.k_area > 0.0 || self.k_local > 0.0 || self.k_v > 0.0
-    }
+/// `true` when a term that works through the face normals is on (a degenerate face is then
+/// a failure).
+fn needs_faces(k: &Moduli) -> bool {
+    k.k_b > 0.0 || k.k_area > 0.0 || k.k_local > 0.0 || k.k_v > 0.0
 }
 
 /// What pass 1 leaves for pass 2, per face block.
@@ -747,10 +737,11 @@ pub fn active_isa() -> &'static str {
     "baseline"
 }
 
-/// Evaluates the terms of `k` at `x`. With `grad`, writes or adds dE/dx (J/m) into it.
+/// Evaluates the terms of `k` (a modulus of 0 switches its term off) at `x`. With `grad`,
+/// writes or adds dE/dx (J/m) into it.
 pub(crate) fn evaluate(
     prep: &Prepared,
-    k: &Coeffs,
+    k: &Moduli,
     x: &[Point3<f64>],
     grad: Option<(&mut [Vector3<f64>], GradMode)>,
     ws: &mut Workspace,
@@ -787,7 +778,7 @@ pub(crate) fn evaluate(
 /// The arguments of [`evaluate`], handed to one instantiation of [`evaluate_with`].
 struct Args<'a, 'g> {
     prep: &'a Prepared,
-    k: &'a Coeffs,
+    k: &'a Moduli,
     x: &'a [Point3<f64>],
     grad: Option<(&'g mut [Vector3<f64>], GradMode)>,
     ws: &'a mut Workspace,
@@ -837,7 +828,7 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         ws,
         parallel,
     } = args;
-    let needs_faces = k.needs_faces();
+    let needs_faces = needs_faces(k);
     let xf: &[f64] = bytemuck::cast_slice(x);
 
     let fs = if parallel {

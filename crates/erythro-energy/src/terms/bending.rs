@@ -20,7 +20,7 @@ pub struct Bending {
 impl Bending {
     /// Its modulus K_B (N = J).
     pub fn modulus(&self) -> f64 {
-        self.core.coeffs.k_b
+        self.core.moduli.k_b
     }
 }
 

@@ -16,7 +16,7 @@ pub struct GlobalArea {
 impl GlobalArea {
     /// Its modulus K_A (N/m).
     pub fn modulus(&self) -> f64 {
-        self.core.coeffs.k_area
+        self.core.moduli.k_area
     }
 }
 

@@ -16,7 +16,7 @@ pub struct LocalArea {
 impl LocalArea {
     /// Its modulus K_a (N/m).
     pub fn modulus(&self) -> f64 {
-        self.core.coeffs.k_local
+        self.core.moduli.k_local
     }
 }
 

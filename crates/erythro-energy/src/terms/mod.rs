@@ -4,7 +4,8 @@
 //! that wants only some of them); [`crate::Model`] evaluates all enabled terms in one fused
 //! pass instead, sharing the face normals and areas between them.
 
-use crate::kernel::{self, Coeffs, GradMode, Prepared, Workspace};
+use crate::kernel::{self, GradMode, Prepared, Workspace};
+use crate::moduli::Moduli;
 use crate::status::Status;
 use erythro_mesh::nalgebra::{Point3, Vector3};
 use std::sync::Arc;
@@ -56,13 +57,14 @@ pub trait Energy: Send + Sync + std::fmt::Debug {
 #[derive(Debug, Clone)]
 pub(crate) struct TermCore {
     pub prep: Arc<Prepared>,
-    pub coeffs: Coeffs,
+    /// The model's moduli with every other term's modulus at 0.
+    pub moduli: Moduli,
     pub parallel: bool,
 }
 
 impl TermCore {
     pub fn energy(&self, x: &[Point3<f64>], ws: &mut Workspace) -> (f64, Status) {
-        let ev = kernel::evaluate(&self.prep, &self.coeffs, x, None, ws, self.parallel);
+        let ev = kernel::evaluate(&self.prep, &self.moduli, x, None, ws, self.parallel);
         (ev.energies.total(), ev.status)
     }
 
@@ -73,7 +75,7 @@ impl TermCore {
         ws: &mut Workspace,
     ) -> (f64, Status) {
         let g = Some((grad, GradMode::Accumulate));
-        let ev = kernel::evaluate(&self.prep, &self.coeffs, x, g, ws, self.parallel);
+        let ev = kernel::evaluate(&self.prep, &self.moduli, x, g, ws, self.parallel);
         (ev.energies.total(), ev.status)
     }
 }

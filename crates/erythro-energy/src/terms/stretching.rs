@@ -16,7 +16,7 @@ pub struct Stretching {
 impl Stretching {
     /// Its modulus K_S (N/m).
     pub fn modulus(&self) -> f64 {
-        self.core.coeffs.k_s
+        self.core.moduli.k_s
     }
 }
 

@@ -19,7 +19,7 @@ pub struct Volume {
 impl Volume {
     /// Its modulus K_V (N/m^2), with V0 (m^3).
     pub fn modulus(&self) -> f64 {
-        self.core.coeffs.k_v
+        self.core.moduli.k_v
     }
 }
 
