@@ -223,7 +223,7 @@ impl Model {
 
     /// Scratch memory sized for this model; reuse it across calls (no allocation per call).
     pub fn workspace(&self) -> Workspace {
-        Workspace::new(&self.prep, self.parallel)
+        Workspace::new(&self.prep)
     }
 
     /// Energies and the gradient dE/dx (J/m) at positions `x` (m); `grad` is overwritten.

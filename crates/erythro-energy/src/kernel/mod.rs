@@ -266,7 +266,7 @@ pub struct Workspace {
 }
 
 impl Workspace {
-    pub(crate) fn new(prep: &Prepared, _parallel: bool) -> Self {
+    pub(crate) fn new(prep: &Prepared) -> Self {
         let mut ws = Self::default();
         ws.fit(prep);
         ws
@@ -406,12 +406,6 @@ fn store3<I: Isa>(isa: I, a: [I::V; 3]) -> V3 {
     [isa.store(a[0]), isa.store(a[1]), isa.store(a[2])]
 }
 
-/// The three coordinates at `idx` of the three flat arrays `xs` (x, y, z).
-#[inline(always)]
-fn gather3<I: Isa>(isa: I, xs: [&[f64]; 3], idx: &[u32; W]) -> [I::V; 3] {
-    isa.gather3(xs, idx)
-}
-
 /// `a`, `a[W..]` and `a[2 W..]`: the x, y and z rows of blocked data as flat slices.
 fn rows(a: &[f64]) -> [&[f64]; 3] {
     [a, &a[W.min(a.len())..], &a[(2 * W).min(a.len())..]]
@@ -439,9 +433,9 @@ fn face_pass<I: Isa>(
     for (j, (o_n, o_t)) in normals.iter_mut().zip(tmp.iter_mut()).enumerate() {
         let b = b0 + j;
         let c = &prep.corners[b];
-        let pa = gather3(isa, xs, &c[0]);
-        let pb = gather3(isa, xs, &c[1]);
-        let pc = gather3(isa, xs, &c[2]);
+        let pa = isa.gather3(xs, &c[0]);
+        let pb = isa.gather3(xs, &c[1]);
+        let pc = isa.gather3(xs, &c[2]);
         let e1 = sub3(pb, pa);
         let e2 = sub3(pc, pa);
         let e3 = sub3(e2, e1);
@@ -560,7 +554,7 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                 let mut dedl = k_s * dl;
                 if bending {
                     let interior = isa.load(prep.interior[b][k]);
-                    let m = gather3(isa, ns, &prep.nb[b][k]);
+                    let m = isa.gather3(ns, &prep.nb[b][k]);
                     let c = dot3(isa, n, m);
                     let inv_cp = isa.recip(isa.max(one + c, fold));
                     // (1 - c)/(1 + c) = 2/(1 + c) - 1, zero off the hinges.
@@ -649,6 +643,7 @@ fn vertex_pass<I: Isa>(
     let cs = rows(all_corners);
     let zero = isa.splat(0.0);
     let mut probe = zero;
+    let mut tail_probe = 0.0;
     for (j, chunk) in out.chunks_mut(3 * W).enumerate() {
         let vb = vb0 + j;
         let range = prep.slot_start[vb] as usize..prep.slot_start[vb + 1] as usize;
@@ -656,11 +651,11 @@ fn vertex_pass<I: Isa>(
         let (mut g, mut h) = ([zero; 3], [zero; 3]);
         let mut pairs = prep.slots[range].chunks_exact(2);
         for pair in &mut pairs {
-            g = add3(g, gather3(isa, cs, &pair[0]));
-            h = add3(h, gather3(isa, cs, &pair[1]));
+            g = add3(g, isa.gather3(cs, &pair[0]));
+            h = add3(h, isa.gather3(cs, &pair[1]));
         }
         if let [last] = pairs.remainder() {
-            g = add3(g, gather3(isa, cs, last));
+            g = add3(g, isa.gather3(cs, last));
         }
         let g = add3(g, h);
         let points = isa.interleave3(g);
@@ -678,20 +673,18 @@ fn vertex_pass<I: Isa>(
             }
         } else {
             // The last, partial block.
-            let mut tail = F8::ZERO;
             let flat: &[f64] = bytemuck::cast_slice(&points);
-            for (i, (o, p)) in chunk.iter_mut().zip(flat).enumerate() {
+            for (o, p) in chunk.iter_mut().zip(flat) {
                 *o = if mode == GradMode::Overwrite {
                     *p
                 } else {
                     *o + p
                 };
-                tail.0[i % W] += *o * 0.0;
+                tail_probe += *o * 0.0;
             }
-            probe += isa.load(tail);
         }
     }
-    isa.store(probe).sum() == 0.0
+    isa.store(probe).sum() + tail_probe == 0.0
 }
 
 /// Whether [`evaluate`] overwrites the caller's gradient buffer or adds to it.
