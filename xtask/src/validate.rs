@@ -174,13 +174,7 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             );
             println!("{note}");
         }
-        println!(
-            "  {name}: {} nodes, {} steps, {:.2} s, stopped by {}",
-            relaxed.mesh.n_vertices(),
-            relaxed.outcome.state.iter,
-            relaxed.wall_s,
-            erythro::form::stop_name(relaxed.outcome.stop)
-        );
+        println!("  {name}: {}", run_line(&relaxed, "steps"));
         runs.push(SceneRun {
             name: name.into(),
             relaxed,
@@ -328,11 +322,8 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
             run_scene_with_method("paper", &quiet_overrides(&extra), Some(CONVERGENCE_METHOD))
                 .with_context(|| format!("convergence run on geodesic ({f}, 0)"))?;
         println!(
-            "  paper on geodesic ({f},0): {} nodes, {} iterations, {:.2} s, stopped by {}",
-            relaxed.mesh.n_vertices(),
-            relaxed.outcome.state.iter,
-            relaxed.wall_s,
-            erythro::form::stop_name(relaxed.outcome.stop)
+            "  paper on geodesic ({f},0): {}",
+            run_line(&relaxed, "iterations")
         );
         conv.push(relaxed);
     }
@@ -461,4 +452,15 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
         bail!("validation failed: {n} check(s) failed (see above)");
     }
     Ok(())
+}
+
+/// `N nodes, K <steps>, T s, stopped by X`: the progress line of one relaxation.
+fn run_line(r: &Relaxed, steps: &str) -> String {
+    format!(
+        "{} nodes, {} {steps}, {:.2} s, stopped by {}",
+        r.mesh.n_vertices(),
+        r.outcome.state.iter,
+        r.wall_s,
+        erythro::form::stop_name(r.outcome.stop)
+    )
 }
