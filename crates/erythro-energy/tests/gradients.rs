@@ -95,6 +95,28 @@ fn fd_on_an_open_cap() {
     }
 }
 
+/// A tetrahedron: too small for a strip of four faces, so every face goes through the
+/// kernel's per-face passes.
+#[test]
+fn fd_on_a_tetrahedron() {
+    let r = R;
+    let tet = TriMesh::new(
+        vec![
+            Point3::new(r, r, r),
+            Point3::new(r, -r, -r),
+            Point3::new(-r, r, -r),
+            Point3::new(-r, -r, r),
+        ],
+        vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
+    )
+    .unwrap();
+    let model = Model::new(&tet, Moduli::paper()).unwrap();
+    let x = perturbed(&tet, 0.05 * R, 9);
+    for name in ["E_S", "E_B", "E_A", "E_a", "E_V"] {
+        check_fd_on(name, &tet, &model, &x);
+    }
+}
+
 #[test]
 fn fused_model_equals_sum_of_terms() {
     let (_, model, x) = setup(2, 3);

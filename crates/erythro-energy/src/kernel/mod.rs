@@ -8,19 +8,21 @@
 //! L_e; their gradient s_e (x_a - x_b) with s_e = (dE/dL_e) / L_e comes from the side
 //! vectors the face has anyway.
 //!
-//! Every edge is handled by the faces on its two sides, each with half its energy: a face
-//! needs only its neighbours' normals to finish its own gradient, so no pass works per
-//! edge and no pass scatters.
+//! Most faces are grouped into strips of [`K`] = 4 faces in a row (`strips`), one strip per
+//! lane: a strip's inner sides are done once, whole, inside the lane. Every other edge is
+//! handled by the faces on its two sides, each with half its energy: a face needs only its
+//! neighbours' normals to finish its own gradient, so no pass works per edge and no pass
+//! scatters. The faces no strip takes go through per-face passes of the same structure.
 //!
-//! - Pass 1 (faces): normals, side vectors and lengths, areas, prism-volume pieces and the
-//!   local-area energy.
-//! - Pass 2 (faces): the neighbours' normals, the bending and stretching energy of the
-//!   three sides, W_f, and the gradient each corner receives from the face.
-//! - Pass 3 (vertices): each vertex adds the corner gradients of its faces.
+//! - Pass 1 (strips, then faces): normals, side vectors and lengths, areas, prism-volume
+//!   pieces and the local-area energy.
+//! - Pass 2 (strips, then faces): the neighbours' normals, the bending and stretching energy
+//!   of the sides, W_f, and the gradient each strip point or face corner receives.
+//! - Pass 3 (vertices): each vertex adds the gradients of its strip points and corners.
 //!
-//! Layout, for speed (`docs/model.md`, "Implementation"): faces and vertices are processed in
-//! blocks of [`W`] = 8 lanes, structure of arrays within a block, with zero-geometry ghosts
-//! padding the last block. The passes are written once against [`lanes::Isa`] and compiled
+//! Layout, for speed (`docs/model.md`, "Implementation"): strips, faces and vertices are
+//! processed in blocks of [`W`] = 8 lanes, structure of arrays within a block, with
+//! zero-geometry ghosts padding the last block. The passes are written once against [`lanes::Isa`] and compiled
 //! per instruction set: AVX-512 or AVX2 with FMA where the CPU has them, portable code
 //! otherwise (`lanes`); the variants agree to round-off (tested in `tests/isa.rs`).
 //!
@@ -36,6 +38,9 @@ use rayon::prelude::*;
 use std::ops::{Add, Mul, Sub};
 
 mod lanes;
+mod strips;
+
+use strips::{K, P, StripBlock, StripTmp};
 
 /// A hinge with n1.n2 at or below `-1 + FOLD_TOLERANCE` is folded (Status::FoldedHinge).
 ///
@@ -44,28 +49,27 @@ mod lanes;
 pub const FOLD_TOLERANCE: f64 = 1e-6;
 
 /// A face is degenerate when |N|^2 <= DEGENERATE_SIN2 |b - a|^2 |c - a|^2 (sin^2 of its angle
-/// at corner a), dimensionless; its normal is then treated as zero.
+/// at a corner a, b and c its other corners), dimensionless; its normal is then treated as
+/// zero.
 pub const DEGENERATE_SIN2: f64 = 1e-24;
 
 /// Three coordinates of eight lanes.
 type V3 = [F8; 3];
 
-/// f64 entries of one face block of unit normals in [`Workspace`] (3 x 8).
-const NRM_STRIDE: usize = 3 * W;
-/// f64 entries of one face block of corner gradients (3 corners x 3 x 8).
-const CORNER_STRIDE: usize = 9 * W;
-
 /// Topology and reference state in blocks of eight, built once per model.
 #[derive(Debug)]
 pub(crate) struct Prepared {
     pub n_vertices: usize,
-    n_faces: usize,
-    /// Per face block and corner: 3 v, the index of the corner's x in the flat positions;
-    /// ghosts name vertex 0.
+    /// The blocks of strips (`strips`), which take most faces.
+    strips: Vec<StripBlock>,
+    /// `true` when the surface has no boundary.
+    closed: bool,
+    /// Where each face's normal starts in the flat normals (its x; y and z follow at W
+    /// and 2 W).
+    nrm_of_face: Vec<u32>,
+    /// The faces no strip takes, one per lane, in blocks of eight. Per face block and
+    /// corner: 3 v, the index of the corner's x in the flat positions; ghosts name vertex 0.
     corners: Vec<[[u32; W]; 3]>,
-    /// The mesh face in each slot of the kernel's face order, and the slot of each face.
-    face_of_slot: Vec<u32>,
-    slot_of_face: Vec<u32>,
     /// Per face block and side (v0,v1), (v1,v2), (v2,v0): where the normal of the face
     /// across the side starts in the flat normals (the face itself on a boundary side and
     /// for ghosts).
@@ -81,8 +85,8 @@ pub(crate) struct Prepared {
     /// 0 for a face, +inf for a ghost: lifts ghosts out of the degenerate-face test.
     ghost: Vec<F8>,
     inv_a0: Vec<F8>,
-    /// Per vertex block, its slots: the corners of the faces around its eight vertices,
-    /// as offsets into the flat corner gradients; padding names the zero block.
+    /// Per vertex block, its slots: the strip points and face corners at its eight
+    /// vertices, as offsets into the flat corner gradients; padding names the zero block.
     slots: Vec<[u32; W]>,
     /// Slots of vertex block `j`: `slots[slot_start[j]..slot_start[j + 1]]`.
     slot_start: Vec<u32>,
@@ -93,33 +97,40 @@ pub(crate) struct Prepared {
     pub reference: ReferenceState,
 }
 
-/// The order in which the kernel visits the faces (`order[slot]` is a mesh face) and its
-/// inverse: sorted by their smallest vertex, so that neighbouring faces of a vertex-ordered
-/// mesh sit in nearby blocks.
-fn face_order(mesh: &TriMesh) -> (Vec<u32>, Vec<u32>) {
+/// The order in which the kernel looks for strips and visits the faces left over
+/// (`order[slot]` is a mesh face): sorted by their smallest vertex, so that neighbouring
+/// faces of a vertex-ordered mesh sit in nearby blocks.
+fn face_order(mesh: &TriMesh) -> Vec<u32> {
     let mut order: Vec<u32> = (0..mesh.n_faces() as u32).collect();
     order.sort_by_key(|&f| {
         let mut v = mesh.faces()[f as usize];
         v.sort_unstable();
         v
     });
-    let mut slot_of = vec![0u32; order.len()];
-    for (s, &f) in order.iter().enumerate() {
-        slot_of[f as usize] = s as u32;
-    }
-    (order, slot_of)
-}
-
-/// Offset of lane `f % W` of block `f / W` in a blocked array of `stride` f64 per block.
-fn lane_offset(f: usize, stride: usize) -> u32 {
-    ((f / W) * stride + f % W) as u32
+    order
 }
 
 impl Prepared {
     pub fn new(mesh: &TriMesh, reference: ReferenceState) -> Self {
         let topo = mesh.topology();
         let (nv, nf) = (mesh.n_vertices(), mesh.n_faces());
-        let nfb = nf.div_ceil(W);
+        let order = face_order(mesh);
+        let (strip_list, left) = strips::find_strips(mesh, &order);
+        let nsb = strip_list.len().div_ceil(W);
+        let nfb = left.len().div_ceil(W);
+        // Flat normals: the strip blocks (3 K rows of eight), then the face blocks (3 rows).
+        let nrm_base = nsb * 3 * K;
+        let mut nrm_of_face = vec![0u32; nf];
+        for (s, st) in strip_list.iter().enumerate() {
+            for (i, &f) in st.faces.iter().enumerate() {
+                nrm_of_face[f as usize] = (((s / W) * 3 * K + 3 * i) * W + s % W) as u32;
+            }
+        }
+        let face_nrm = |slot: usize| ((nrm_base + (slot / W) * 3) * W + slot % W) as u32;
+        for (slot, &f) in left.iter().enumerate() {
+            nrm_of_face[f as usize] = face_nrm(slot);
+        }
+        let strip_blocks = strips::strip_blocks(mesh, &reference, &strip_list, &nrm_of_face);
         let mut corners = vec![[[0u32; W]; 3]; nfb];
         let mut nb = vec![[[0u32; W]; 3]; nfb];
         let mut l0 = vec![[F8::ZERO; 3]; nfb];
@@ -128,13 +139,12 @@ impl Prepared {
         let mut a0 = vec![F8::ZERO; nfb];
         let mut inv_a0 = vec![F8::ZERO; nfb];
         let mut ghost = vec![F8::splat(f64::INFINITY); nfb];
-        let (order, slot_of) = face_order(mesh);
         for f in 0..nfb * W {
             let (b, l) = (f / W, f % W);
             for side in &mut nb[b] {
-                side[l] = lane_offset(f, NRM_STRIDE);
+                side[l] = face_nrm(f);
             }
-            let Some(&mf) = order.get(f) else {
+            let Some(&mf) = left.get(f) else {
                 continue;
             };
             let mf = mf as usize;
@@ -149,7 +159,7 @@ impl Prepared {
                     share[b][k].0[l] = 1.0;
                 } else {
                     let other = if f1 as usize == mf { f2 } else { f1 };
-                    nb[b][k][l] = lane_offset(slot_of[other as usize] as usize, NRM_STRIDE);
+                    nb[b][k][l] = nrm_of_face[other as usize];
                     interior[b][k].0[l] = 1.0;
                     share[b][k].0[l] = 0.5;
                 }
@@ -159,13 +169,21 @@ impl Prepared {
             inv_a0[b].0[l] = 1.0 / reference.face_areas()[mf];
         }
 
-        // Vertex blocks: eight consecutive vertices, as many slots as the largest valence.
-        let zero = (nfb * CORNER_STRIDE) as u32;
+        // Flat corner gradients: the strip blocks (3 P rows), the face blocks (9 rows), a
+        // zero block. Vertex blocks: eight consecutive vertices, as many slots as the
+        // largest number of strips and faces around one of them.
+        let corner_base = nsb * 3 * P;
+        let zero = ((corner_base + nfb * 9) * W) as u32;
         let mut around: Vec<Vec<u32>> = vec![Vec::new(); nv];
-        for (mf, v) in mesh.faces().iter().enumerate() {
-            let f = slot_of[mf] as usize;
-            for (k, &vk) in v.iter().enumerate() {
-                around[vk as usize].push(lane_offset(f, CORNER_STRIDE) + (k * 3 * W) as u32);
+        for (s, st) in strip_list.iter().enumerate() {
+            for (j, &v) in st.q.iter().enumerate() {
+                around[v as usize].push((((s / W) * 3 * P + 3 * j) * W + s % W) as u32);
+            }
+        }
+        for (slot, &mf) in left.iter().enumerate() {
+            for (k, &vk) in mesh.faces()[mf as usize].iter().enumerate() {
+                let o = (corner_base + (slot / W) * 9 + 3 * k) * W + slot % W;
+                around[vk as usize].push(o as u32);
             }
         }
         let mut slots = Vec::new();
@@ -190,11 +208,11 @@ impl Prepared {
         }
         Self {
             n_vertices: nv,
-            n_faces: nf,
+            strips: strip_blocks,
+            closed: topo.boundary_edges().is_empty(),
+            nrm_of_face,
             corners,
             nb,
-            face_of_slot: order,
-            slot_of_face: slot_of,
             l0,
             interior,
             share,
@@ -217,6 +235,19 @@ impl Prepared {
 
     fn n_face_blocks(&self) -> usize {
         self.corners.len()
+    }
+
+    fn n_strip_blocks(&self) -> usize {
+        self.strips.len()
+    }
+
+    /// F8 rows of the flat normals and of the flat corner gradients (with the zero block).
+    fn normal_rows(&self) -> usize {
+        self.n_strip_blocks() * 3 * K + self.n_face_blocks() * 3
+    }
+
+    fn corner_rows(&self) -> usize {
+        self.n_strip_blocks() * 3 * P + self.n_face_blocks() * 9 + 3
     }
 
     fn n_vertex_blocks(&self) -> usize {
@@ -255,12 +286,14 @@ struct FaceTmp {
 /// Made by [`crate::Model::workspace`]. A workspace of another size is resized on first use.
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
-    /// Per face block: unit normals, zero on degenerate faces and ghosts.
-    normals: Vec<V3>,
+    /// Unit normals, zero on degenerate faces and ghosts: per strip block K x 3 rows, then
+    /// per face block 3 rows.
+    normals: Vec<F8>,
+    strip_tmp: Vec<StripTmp>,
     tmp: Vec<FaceTmp>,
-    /// Per face block and corner: the gradient (J/m) the corner receives from the face;
-    /// then one block of zeros.
-    corners: Vec<[V3; 3]>,
+    /// The gradient (J/m) each strip point (3 P rows per strip block) and each face corner
+    /// (9 rows per face block) receives; then one block of zeros.
+    corners: Vec<F8>,
     area: f64,
     volume: f64,
 }
@@ -273,11 +306,11 @@ impl Workspace {
     }
 
     fn fit(&mut self, prep: &Prepared) {
-        let nfb = prep.n_face_blocks();
-        if self.normals.len() != nfb {
-            self.normals = vec![[F8::ZERO; 3]; nfb];
-            self.tmp = vec![FaceTmp::default(); nfb];
-            self.corners = vec![[[F8::ZERO; 3]; 3]; nfb + 1];
+        if self.normals.len() != prep.normal_rows() || self.corners.len() != prep.corner_rows() {
+            self.normals = vec![F8::ZERO; prep.normal_rows()];
+            self.strip_tmp = vec![StripTmp::default(); prep.n_strip_blocks()];
+            self.tmp = vec![FaceTmp::default(); prep.n_face_blocks()];
+            self.corners = vec![F8::ZERO; prep.corner_rows()];
         }
     }
 
@@ -343,6 +376,111 @@ impl SideSums {
             min_c: self.min_c.min(o.min_c),
         }
     }
+}
+
+/// [`SideSums`] while a pass runs, in registers.
+#[derive(Clone, Copy)]
+struct SideAcc<V> {
+    stretch: V,
+    bend: V,
+    min_c: V,
+}
+
+impl<V: Copy> SideAcc<V> {
+    #[inline(always)]
+    fn start<I: Isa<V = V>>(isa: I) -> Self {
+        Self {
+            stretch: isa.splat(0.0),
+            bend: isa.splat(0.0),
+            min_c: isa.splat(f64::INFINITY),
+        }
+    }
+
+    #[inline(always)]
+    fn finish<I: Isa<V = V>>(self, isa: I) -> SideSums {
+        SideSums {
+            stretch: isa.store(self.stretch),
+            bend: isa.store(self.bend),
+            min_c: isa.store(self.min_c),
+        }
+    }
+}
+
+/// The constants of a face side's stretching and bending, splatted.
+struct SideConsts<V> {
+    k_s: V,
+    neg_k_b: V,
+    half_k_b: V,
+    half_k_s: V,
+    quarter_k_b: V,
+    one: V,
+    two: V,
+    fold: V,
+}
+
+impl<V> SideConsts<V> {
+    #[inline(always)]
+    fn new<I: Isa<V = V>>(isa: I, gc: &GradCoeffs) -> Self {
+        Self {
+            k_s: isa.splat(gc.k_s),
+            neg_k_b: isa.splat(-gc.k_b),
+            half_k_b: isa.splat(0.5 * gc.k_b),
+            half_k_s: isa.splat(0.5 * gc.k_s),
+            quarter_k_b: isa.splat(0.25 * gc.k_b),
+            one: isa.splat(1.0),
+            two: isa.splat(2.0),
+            fold: isa.splat(FOLD_TOLERANCE),
+        }
+    }
+}
+
+/// One face side whose other face is in another lane (or none: a boundary side): its share
+/// of the edge's stretching and, with `bending`, half the hinge's bending with the other
+/// face's normal gathered through `nb`. Adds dE/dc n_other and dE/dc c to `sum_n` and
+/// `sum_c` (with `GRAD`) and returns s = share (dE/dL) / L.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn outer_side<I: Isa, const GRAD: bool>(
+    isa: I,
+    k: &SideConsts<I::V>,
+    bending: bool,
+    n: [I::V; 3],
+    len: I::V,
+    inv_len: I::V,
+    l0: I::V,
+    share: I::V,
+    interior: I::V,
+    ns: [&[f64]; 3],
+    nb: &[u32; W],
+    acc: &mut SideAcc<I::V>,
+    sum_n: &mut [I::V; 3],
+    sum_c: &mut I::V,
+) -> I::V {
+    let dl = len - l0;
+    acc.stretch = isa.fma(share * dl, dl, acc.stretch);
+    let mut dedl = k.k_s * dl;
+    if bending {
+        let m = isa.gather3(ns, nb);
+        let c = dot3(isa, n, m);
+        let inv_cp = isa.recip(isa.max(k.one + c, k.fold));
+        // (1 - c)/(1 + c) = 2/(1 + c) - 1, zero off the hinges.
+        let hinge = inv_cp * interior;
+        let f = isa.fma(k.two, hinge, -interior);
+        acc.bend = isa.fma(len, f, acc.bend);
+        // A boundary side names its own face (c = 1), a ghost has c = 0: neither is ever
+        // folded, so the minimum needs no mask.
+        acc.min_c = isa.min(c, acc.min_c);
+        dedl = isa.fma(k.half_k_b, f, dedl);
+        // d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2
+        let dedc = k.neg_k_b * len * inv_cp * hinge;
+        if GRAD {
+            for d in 0..3 {
+                sum_n[d] = isa.fma(dedc, m[d], sum_n[d]);
+            }
+            *sum_c = isa.fma(dedc, c, *sum_c);
+        }
+    }
+    dedl * inv_len * share
 }
 
 /// What pass 2 needs besides the per-face records.
@@ -522,16 +660,10 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
     corners: &mut [[V3; 3]],
 ) -> SideSums {
     let zero = isa.splat(0.0);
-    let one = isa.splat(1.0);
-    let two = isa.splat(2.0);
-    let fold = isa.splat(FOLD_TOLERANCE);
-    let inf = isa.splat(f64::INFINITY);
-    let k_s = isa.splat(gc.k_s);
-    let neg_k_b = isa.splat(-gc.k_b);
-    let half_k_b = isa.splat(0.5 * gc.k_b);
+    let k = SideConsts::new(isa, gc);
     let half_de_da = isa.splat(gc.half_de_da);
     let de_dv6 = isa.splat(gc.de_dv6);
-    let (mut stretch, mut bend, mut min_c) = (zero, zero, inf);
+    let mut acc = SideAcc::start(isa);
     // With ALL (every term on, the model's usual case) the flags are constants.
     let sides = ALL || gc.sides;
     let bending = ALL || gc.bending;
@@ -546,35 +678,23 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
         let mut sum_n = [zero; 3];
         let mut sum_c = zero;
         if sides {
-            for k in 0..3 {
-                let len = isa.load(t.len[k]);
-                let dl = len - isa.load(prep.l0[b][k]);
-                let share = isa.load(prep.share[b][k]);
-                stretch = isa.fma(share * dl, dl, stretch);
-                let mut dedl = k_s * dl;
-                if bending {
-                    let interior = isa.load(prep.interior[b][k]);
-                    let m = isa.gather3(ns, &prep.nb[b][k]);
-                    let c = dot3(isa, n, m);
-                    let inv_cp = isa.recip(isa.max(one + c, fold));
-                    // (1 - c)/(1 + c) = 2/(1 + c) - 1, zero off the hinges.
-                    let hinge = inv_cp * interior;
-                    let f = isa.fma(two, hinge, -interior);
-                    bend = isa.fma(len, f, bend);
-                    // A boundary side names its own face (c = 1), a ghost has c = 0: neither
-                    // is ever folded, so the minimum needs no mask.
-                    min_c = isa.min(c, min_c);
-                    dedl = isa.fma(half_k_b, f, dedl);
-                    // d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2
-                    let dedc = neg_k_b * len * inv_cp * hinge;
-                    if GRAD {
-                        for d in 0..3 {
-                            sum_n[d] = isa.fma(dedc, m[d], sum_n[d]);
-                        }
-                        sum_c = isa.fma(dedc, c, sum_c);
-                    }
-                }
-                s[k] = dedl * isa.load(t.inv_len[k]) * share;
+            for k3 in 0..3 {
+                s[k3] = outer_side::<I, GRAD>(
+                    isa,
+                    &k,
+                    bending,
+                    n,
+                    isa.load(t.len[k3]),
+                    isa.load(t.inv_len[k3]),
+                    isa.load(prep.l0[b][k3]),
+                    isa.load(prep.share[b][k3]),
+                    isa.load(prep.interior[b][k3]),
+                    ns,
+                    &prep.nb[b][k3],
+                    &mut acc,
+                    &mut sum_n,
+                    &mut sum_c,
+                );
             }
         }
         if !GRAD {
@@ -621,11 +741,7 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
         gcc[2] += dz;
         corners[j] = [store3(isa, ga), store3(isa, gb), store3(isa, gcc)];
     }
-    SideSums {
-        stretch: isa.store(stretch),
-        bend: isa.store(bend),
-        min_c: isa.store(min_c),
-    }
+    acc.finish(isa)
 }
 
 /// Pass 3 over the vertex blocks from `vb0` on: each vertex's sum of its corner gradients,
@@ -823,22 +939,46 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
     } = args;
     let needs_faces = needs_faces(k);
     let xf: &[f64] = bytemuck::cast_slice(x);
+    let nsb = prep.n_strip_blocks();
+    let nfb = prep.n_face_blocks();
 
-    let fs = if parallel {
-        let cs = task_blocks(prep.n_face_blocks());
-        ws.normals
-            .par_chunks_mut(cs)
-            .zip(ws.tmp.par_chunks_mut(cs))
-            .enumerate()
-            .map(|(c, (normals, tmp))| {
-                isa.vectorize(
-                    #[inline(always)]
-                    || face_pass(isa, prep, k.k_local, xf, c * cs, normals, tmp),
-                )
-            })
-            .reduce(|| FaceSums::ZERO, FaceSums::merge)
-    } else {
-        face_pass(isa, prep, k.k_local, xf, 0, &mut ws.normals, &mut ws.tmp)
+    let fs = {
+        let (sn, fnm) = ws.normals.split_at_mut(nsb * 3 * K);
+        let sn: &mut [[V3; K]] = bytemuck::cast_slice_mut(sn);
+        let fnm: &mut [V3] = bytemuck::cast_slice_mut(fnm);
+        let (st, ft) = (&mut ws.strip_tmp, &mut ws.tmp);
+        let strips = &prep.strips[..];
+        if parallel {
+            let cs = task_blocks(nsb);
+            let cf = task_blocks(nfb);
+            let s = sn
+                .par_chunks_mut(cs)
+                .zip(st.par_chunks_mut(cs))
+                .enumerate()
+                .map(|(c, (normals, tmp))| {
+                    let blocks = &strips[c * cs..c * cs + tmp.len()];
+                    isa.vectorize(
+                        #[inline(always)]
+                        || strips::strip_face_pass(isa, blocks, k.k_local, xf, normals, tmp),
+                    )
+                })
+                .reduce(|| FaceSums::ZERO, FaceSums::merge);
+            let f = fnm
+                .par_chunks_mut(cf)
+                .zip(ft.par_chunks_mut(cf))
+                .enumerate()
+                .map(|(c, (normals, tmp))| {
+                    isa.vectorize(
+                        #[inline(always)]
+                        || face_pass(isa, prep, k.k_local, xf, c * cf, normals, tmp),
+                    )
+                })
+                .reduce(|| FaceSums::ZERO, FaceSums::merge);
+            s.merge(f)
+        } else {
+            strips::strip_face_pass(isa, strips, k.k_local, xf, sn, st)
+                .merge(face_pass(isa, prep, k.k_local, xf, 0, fnm, ft))
+        }
     };
     let a0 = prep.reference.area();
     let area = fs.area.sum();
@@ -874,38 +1014,64 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         volume: k.k_v > 0.0,
         sides: k.k_s > 0.0 || k.k_b > 0.0,
     };
-    let nfb = prep.n_face_blocks();
     let all_normals: &[f64] = bytemuck::cast_slice(&ws.normals);
-    let (normals, tmp) = (&ws.normals, &ws.tmp);
+    let (sn, fnm) = ws.normals.split_at(nsb * 3 * K);
+    let sn: &[[V3; K]] = bytemuck::cast_slice(sn);
+    let fnm: &[V3] = bytemuck::cast_slice(fnm);
+    let (st, ft) = (&ws.strip_tmp[..], &ws.tmp[..]);
     let with_grad = grad.is_some();
+    // Without a gradient the passes write no corner gradients (the slices go unused).
+    let (sc, fc) = ws.corners[..prep.corner_rows() - 3].split_at_mut(nsb * 3 * P);
+    let sc: &mut [[V3; P]] = bytemuck::cast_slice_mut(sc);
+    let fc: &mut [[V3; 3]] = bytemuck::cast_slice_mut(fc);
+    let strips = &prep.strips[..];
     let ss = if parallel {
-        let cs = task_blocks(nfb);
-        ws.corners[..nfb]
+        let cs = task_blocks(nsb);
+        let cf = task_blocks(nfb);
+        let s = sc
             .par_chunks_mut(cs)
             .enumerate()
-            .map(|(c, corners)| {
-                let r = c * cs..c * cs + corners.len();
-                let (n, t) = (&normals[r.clone()], &tmp[r]);
+            .map(|(c, points)| {
+                let r = c * cs..c * cs + points.len();
+                let a = (
+                    isa,
+                    &strips[r.clone()],
+                    &gc,
+                    all_normals,
+                    &sn[r.clone()],
+                    &st[r],
+                );
                 isa.vectorize(
                     #[inline(always)]
-                    || {
-                        side_pass_for(
-                            with_grad,
-                            (isa, prep, &gc, all_normals, n, t, c * cs),
-                            corners,
-                        )
-                    },
+                    || strip_side_pass_for(with_grad, prep.closed, a, points),
                 )
             })
-            .reduce(|| SideSums::ZERO, SideSums::merge)
+            .reduce(|| SideSums::ZERO, SideSums::merge);
+        let f = fc
+            .par_chunks_mut(cf)
+            .enumerate()
+            .map(|(c, corners)| {
+                let r = c * cf..c * cf + corners.len();
+                let a = (isa, prep, &gc, all_normals, &fnm[r.clone()], &ft[r], c * cf);
+                isa.vectorize(
+                    #[inline(always)]
+                    || side_pass_for(with_grad, a, corners),
+                )
+            })
+            .reduce(|| SideSums::ZERO, SideSums::merge);
+        s.merge(f)
     } else {
-        let args = (isa, prep, &gc, all_normals, &normals[..], &tmp[..], 0);
-        let corners: &mut [[V3; 3]] = if with_grad {
-            &mut ws.corners[..nfb]
-        } else {
-            &mut []
-        };
-        side_pass_for(with_grad, args, corners)
+        strip_side_pass_for(
+            with_grad,
+            prep.closed,
+            (isa, strips, &gc, all_normals, sn, st),
+            sc,
+        )
+        .merge(side_pass_for(
+            with_grad,
+            (isa, prep, &gc, all_normals, fnm, ft, 0),
+            fc,
+        ))
     };
     if k.k_s > 0.0 {
         energies.e_s = 0.5 * k.k_s * ss.stretch.sum();
@@ -935,6 +1101,7 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         };
     }
 
+    let all_normals: &[f64] = bytemuck::cast_slice(&ws.normals);
     let min_c = ss.min_c.min_lane();
     let degenerate = if needs_faces && fs.min_margin.min_lane() <= 0.0 {
         first_degenerate(prep, all_normals)
@@ -954,23 +1121,49 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
     Evaluation { energies, status }
 }
 
+/// [`strips::strip_side_pass`] specialised like [`side_pass_for`].
+#[inline(always)]
+fn strip_side_pass_for<I: Isa>(
+    with_grad: bool,
+    closed: bool,
+    (isa, blocks, gc, all_normals, normals, tmp): StripSideArgs<'_, I>,
+    points: &mut [[V3; P]],
+) -> SideSums {
+    use strips::strip_side_pass as pass;
+    let (b, n, t) = (blocks, normals, tmp);
+    match (with_grad, gc.all() && closed) {
+        (true, true) => pass::<I, true, true>(isa, b, gc, all_normals, n, t, points),
+        (true, false) => pass::<I, true, false>(isa, b, gc, all_normals, n, t, points),
+        (false, true) => pass::<I, false, true>(isa, b, gc, all_normals, n, t, points),
+        (false, false) => pass::<I, false, false>(isa, b, gc, all_normals, n, t, points),
+    }
+}
+
+/// The inputs of the strip pass 2: the instruction set, the strip blocks to do, the
+/// coefficients, all unit normals (flat), and those blocks' normals and pass-1 results.
+type StripSideArgs<'a, I> = (
+    I,
+    &'a [StripBlock],
+    &'a GradCoeffs,
+    &'a [f64],
+    &'a [[V3; K]],
+    &'a [StripTmp],
+);
+
 /// The smallest mesh face whose normal pass 1 set to zero: the report of a degenerate
 /// face, off the hot path.
 fn first_degenerate(prep: &Prepared, normals: &[f64]) -> Option<usize> {
-    (0..prep.n_faces)
-        .filter(|&slot| {
-            let o = lane_offset(slot, NRM_STRIDE) as usize;
-            [normals[o], normals[o + W], normals[o + 2 * W]] == [0.0; 3]
-        })
-        .map(|slot| prep.face_of_slot[slot] as usize)
-        .min()
+    (0..prep.nrm_of_face.len()).find(|&f| {
+        let o = prep.nrm_of_face[f] as usize;
+        [normals[o], normals[o + W], normals[o + 2 * W]] == [0.0; 3]
+    })
 }
 
 /// The hinge with the smallest n1.n2 and that value, from the flat unit normals: the
 /// report of a fold, off the hot path.
 fn most_folded(prep: &Prepared, normals: &[f64]) -> (usize, f64) {
     let normal = |f: u32| {
-        let o = lane_offset(prep.slot_of_face[f as usize] as usize, NRM_STRIDE) as usize;
+        let o = prep.nrm_of_face[f as usize] as usize;
         [normals[o], normals[o + W], normals[o + 2 * W]]
     };
     let mut best = (usize::MAX, f64::INFINITY);

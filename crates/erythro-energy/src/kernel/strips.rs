@@ -1,0 +1,734 @@
+//! Strips: [`K`] faces in a row, each sharing a side with the next, as one lane.
+//!
+//! A strip runs through the points Q_0, ..., Q_{K+1}; its face i is {Q_i, Q_{i+1}, Q_{i+2}}.
+//! The sides Q_j Q_{j+1} are its chain (the K - 1 inner ones are the hinges between
+//! consecutive faces), the sides Q_i Q_{i+2} its long sides. A lane that holds a whole
+//! strip reads K + 2 points instead of 3 K corners, computes its K - 1 inner hinges once
+//! and without a gather, and hands K + 2 point gradients to the vertex pass instead of
+//! 3 K corner gradients. The faces that no strip takes go through the per-face passes.
+//!
+//! The unnormalised normal of face i is N_i = sigma_i (Q_{i+1} - Q_i) x (Q_{i+2} - Q_{i+1}),
+//! with sigma_i = +1 when the mesh lists the face in the order (Q_i, Q_{i+1}, Q_{i+2}) (up to
+//! rotation) and -1 otherwise: the same N_f = (b - a) x (c - a) as the per-face passes.
+
+use super::lanes::{F8, Isa, W};
+use super::{
+    FaceSums, GradCoeffs, SideAcc, SideConsts, SideSums, V3, add3, cross3, dot3, load3, outer_side,
+    scale3, store3, sub3,
+};
+use crate::reference::ReferenceState;
+use erythro_mesh::{NO_FACE, TriMesh};
+
+/// Faces per strip.
+pub(crate) const K: usize = 4;
+
+/// Runs `$body` once per listed index, `$i` a constant: the passes' loops over a strip's
+/// points, sides and faces are unrolled, so that their arrays stay in registers. The lists
+/// are written for K = 4.
+macro_rules! unroll {
+    ($i:ident in [$($n:literal),*] $body:block) => {
+        $( { let $i: usize = $n; $body } )*
+    };
+}
+const _: () = assert!(K == 4, "the unroll! lists are written for K = 4");
+/// Points per strip.
+pub(crate) const P: usize = K + 2;
+
+/// One strip: its points and its faces (mesh indices).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Strip {
+    pub q: [u32; P],
+    pub faces: [u32; K],
+}
+
+/// The points Q_0..Q_{m+1} of the faces `path` (m = path.len() <= K) as a strip, into
+/// `q[..m + 2]`; `false` when the faces do not form one (each shares a side with the next,
+/// every three consecutive ones share a point, no point twice).
+fn points(faces: &[[u32; 3]], path: &[u32], q: &mut [u32; P]) -> bool {
+    let m = path.len();
+    let f = |i: usize| faces[path[i] as usize];
+    let f0 = f(0);
+    if m == 1 {
+        q[..3].copy_from_slice(&f0);
+        return true;
+    }
+    let Some(&q0) = f0.iter().find(|v| !f(1).contains(v)) else {
+        return false;
+    };
+    let mut shared = [0u32; 2];
+    let mut n = 0;
+    for v in f0 {
+        if v != q0 && n < 2 {
+            shared[n] = v;
+            n += 1;
+        }
+    }
+    let (q1, q2) = if m >= 3 {
+        match (f(2).contains(&shared[0]), f(2).contains(&shared[1])) {
+            (false, true) => (shared[0], shared[1]),
+            (true, false) => (shared[1], shared[0]),
+            _ => return false,
+        }
+    } else {
+        (shared[0], shared[1])
+    };
+    q[..3].copy_from_slice(&[q0, q1, q2]);
+    for i in 1..m {
+        let fi = f(i);
+        if !(fi.contains(&q[i]) && fi.contains(&q[i + 1])) {
+            return false;
+        }
+        let Some(&r) = fi.iter().find(|&&v| v != q[i] && v != q[i + 1]) else {
+            return false;
+        };
+        q[i + 2] = r;
+    }
+    (1..m + 2).all(|a| !q[..a].contains(&q[a]))
+}
+
+/// Grows `path[..m]` to K faces through unused neighbours of its last face (or, with
+/// `front`, of its first), fewest free neighbours first.
+fn grow(
+    faces: &[[u32; 3]],
+    adj: &[[u32; 3]],
+    used: &[bool],
+    path: &mut [u32; K],
+    m: usize,
+    q: &mut [u32; P],
+) -> bool {
+    if m == K {
+        return true;
+    }
+    let free = |g: u32, path: &[u32]| g != NO_FACE && !used[g as usize] && !path.contains(&g);
+    let degree = |g: u32, path: &[u32]| {
+        if free(g, path) {
+            adj[g as usize].iter().filter(|&&h| free(h, path)).count()
+        } else {
+            usize::MAX
+        }
+    };
+    for front in [false, true] {
+        let end = if front { path[0] } else { path[m - 1] };
+        let mut cands = adj[end as usize];
+        cands.sort_by_key(|&g| degree(g, &path[..m]));
+        for g in cands {
+            if !free(g, &path[..m]) {
+                continue;
+            }
+            if front {
+                path.copy_within(0..m, 1);
+                path[0] = g;
+            } else {
+                path[m] = g;
+            }
+            if points(faces, &path[..=m], q) && grow(faces, adj, used, path, m + 1, q) {
+                return true;
+            }
+            if front {
+                path.copy_within(1..=m, 0);
+            }
+        }
+    }
+    false
+}
+
+/// Strips of K faces covering as many faces as a greedy search finds, in the order of
+/// `order` (the kernel's face order), and the faces left over.
+pub(crate) fn find_strips(mesh: &TriMesh, order: &[u32]) -> (Vec<Strip>, Vec<u32>) {
+    let topo = mesh.topology();
+    let faces = mesh.faces();
+    let adj: Vec<[u32; 3]> = (0..faces.len())
+        .map(|f| {
+            topo.face_edges()[f].map(|e| {
+                let [f1, f2] = topo.edge_faces()[e as usize];
+                if f1 as usize == f { f2 } else { f1 }
+            })
+        })
+        .collect();
+    let mut used = vec![false; faces.len()];
+    let mut strips = Vec::new();
+    for &f in order {
+        if used[f as usize] {
+            continue;
+        }
+        let mut path = [f; K];
+        let mut q = [0u32; P];
+        if grow(faces, &adj, &used, &mut path, 1, &mut q) {
+            points(faces, &path, &mut q);
+            for &g in &path {
+                used[g as usize] = true;
+            }
+            strips.push(Strip { q, faces: path });
+        }
+    }
+    let left = order
+        .iter()
+        .copied()
+        .filter(|&f| !used[f as usize])
+        .collect();
+    (strips, left)
+}
+
+/// The model's data for one block of eight strips (ghost lanes: every point vertex 0,
+/// every share and reference quantity 0).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StripBlock {
+    /// Per point: 3 v, the index of its x in the flat positions.
+    pub pts: [[u32; W]; P],
+    /// Where the normal of the face across the chain's two end sides (Q_0 Q_1 and
+    /// Q_K Q_{K+1}) and across each long side starts in the flat normals; the strip's own
+    /// face on a boundary side.
+    pub end_nb: [[u32; W]; 2],
+    pub long_nb: [[u32; W]; K],
+    /// sigma_i (+1 or -1).
+    pub sigma: [F8; K],
+    /// Rest lengths L0 (m) of the chain sides and the long sides.
+    pub chain_l0: [F8; K + 1],
+    pub long_l0: [F8; K],
+    /// Share of the edge's stretching (1/2 inside, 1 on the boundary) and 1 for a hinge,
+    /// 0 otherwise, for the two end sides and the long sides.
+    pub end_share: [F8; 2],
+    pub end_interior: [F8; 2],
+    pub long_share: [F8; K],
+    pub long_interior: [F8; K],
+    /// Reference areas A_n0 (m^2) and 1 / (2 A_n0) (1/m^2), and the ghost lift of the
+    /// degenerate-face test, per face.
+    pub a0: [F8; K],
+    pub half_inv_a0: [F8; K],
+    pub ghost: [F8; K],
+}
+
+/// Builds the strip blocks; `nrm_of_face` gives the flat offset of each face's normal.
+/// Ghost lanes gather normal 0: their own normal is zero, so nothing they read counts.
+pub(crate) fn strip_blocks(
+    mesh: &TriMesh,
+    reference: &ReferenceState,
+    strips: &[Strip],
+    nrm_of_face: &[u32],
+) -> Vec<StripBlock> {
+    let topo = mesh.topology();
+    let faces = mesh.faces();
+    let edge_of = |f: u32, u: u32, v: u32| -> usize {
+        let fv = faces[f as usize];
+        let k = (0..3)
+            .find(|&k| {
+                let (a, b) = (fv[k], fv[(k + 1) % 3]);
+                (a == u && b == v) || (a == v && b == u)
+            })
+            .expect("the side belongs to the face");
+        topo.face_edges()[f as usize][k] as usize
+    };
+    // (share, interior, where the other face's normal starts) of side (u, v) of face f.
+    let outer = |f: u32, u: u32, v: u32| -> (f64, f64, u32) {
+        let e = edge_of(f, u, v);
+        let [f1, f2] = topo.edge_faces()[e];
+        if f2 == NO_FACE {
+            (1.0, 0.0, nrm_of_face[f as usize])
+        } else {
+            let other = if f1 == f { f2 } else { f1 };
+            (0.5, 1.0, nrm_of_face[other as usize])
+        }
+    };
+    let ghost_block = StripBlock {
+        pts: [[0; W]; P],
+        end_nb: [[0; W]; 2],
+        long_nb: [[0; W]; K],
+        sigma: [F8::splat(1.0); K],
+        chain_l0: [F8::ZERO; K + 1],
+        long_l0: [F8::ZERO; K],
+        end_share: [F8::ZERO; 2],
+        end_interior: [F8::ZERO; 2],
+        long_share: [F8::ZERO; K],
+        long_interior: [F8::ZERO; K],
+        a0: [F8::ZERO; K],
+        half_inv_a0: [F8::ZERO; K],
+        ghost: [F8::splat(f64::INFINITY); K],
+    };
+    let mut blocks = vec![ghost_block; strips.len().div_ceil(W)];
+    for (s, st) in strips.iter().enumerate() {
+        let (b, l) = (&mut blocks[s / W], s % W);
+        let q = st.q;
+        for (pt, &v) in b.pts.iter_mut().zip(&q) {
+            pt[l] = 3 * v;
+        }
+        for i in 0..K {
+            let f = st.faces[i];
+            let fv = faces[f as usize];
+            let tri = [q[i], q[i + 1], q[i + 2]];
+            let same = (0..3).any(|r| (0..3).all(|k| fv[(k + r) % 3] == tri[k]));
+            b.sigma[i].0[l] = if same { 1.0 } else { -1.0 };
+            b.a0[i].0[l] = reference.face_areas()[f as usize];
+            b.half_inv_a0[i].0[l] = 0.5 / reference.face_areas()[f as usize];
+            b.ghost[i].0[l] = 0.0;
+            let e = edge_of(f, q[i], q[i + 2]);
+            b.long_l0[i].0[l] = reference.edge_lengths()[e];
+            let (share, interior, nb) = outer(f, q[i], q[i + 2]);
+            b.long_share[i].0[l] = share;
+            b.long_interior[i].0[l] = interior;
+            b.long_nb[i][l] = nb;
+        }
+        for j in 0..=K {
+            let f = st.faces[j.min(K - 1)];
+            b.chain_l0[j].0[l] = reference.edge_lengths()[edge_of(f, q[j], q[j + 1])];
+        }
+        for (end, (f, j)) in [(st.faces[0], 0), (st.faces[K - 1], K)]
+            .into_iter()
+            .enumerate()
+        {
+            let (share, interior, nb) = outer(f, q[j], q[j + 1]);
+            b.end_share[end].0[l] = share;
+            b.end_interior[end].0[l] = interior;
+            b.end_nb[end][l] = nb;
+        }
+    }
+    blocks
+}
+
+/// What strip pass 1 leaves for strip pass 2, per block.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct StripTmp {
+    /// Chain vectors Q_{j+1} - Q_j (m).
+    c: [V3; K + 1],
+    /// Lengths (m) and inverse lengths (1/m) of the chain and the long sides; 0 for a
+    /// side of zero length.
+    chain_len: [F8; K + 1],
+    chain_inv: [F8; K + 1],
+    long_len: [F8; K],
+    long_inv: [F8; K],
+    /// sigma_i / |N_i| (1/m^2), 0 on degenerate faces and ghosts.
+    inv_n: [F8; K],
+    /// K_a (A_n - A_n0) / A_n0 / 2 (J/m^2).
+    q: [F8; K],
+    /// N_z (m^2) and sigma_i (z of the three corners summed) (m).
+    nz: [F8; K],
+    zsum: [F8; K],
+}
+
+/// Strip pass 1: normals, side vectors and lengths, areas, volume pieces, local area.
+#[inline(always)]
+pub(crate) fn strip_face_pass<I: Isa>(
+    isa: I,
+    blocks: &[StripBlock],
+    k_local: f64,
+    x: &[f64],
+    normals: &mut [[V3; K]],
+    tmp: &mut [StripTmp],
+) -> FaceSums {
+    let half_kl = isa.splat(0.5 * k_local);
+    let deg = isa.splat(super::DEGENERATE_SIN2);
+    let one = isa.splat(1.0);
+    let zero = isa.splat(0.0);
+    let (mut twice_area, mut volume6, mut local) = (zero, zero, zero);
+    let mut min_margin = isa.splat(f64::INFINITY);
+    let xs = [x, &x[1.min(x.len())..], &x[2.min(x.len())..]];
+    for ((sb, o_n), o_t) in blocks.iter().zip(normals.iter_mut()).zip(tmp.iter_mut()) {
+        // In streaming order, point by point, so that few values are live at a time.
+        let mut p = [[zero; 3]; P];
+        let mut c = [[zero; 3]; K + 1];
+        let mut cl2 = [zero; K + 1];
+        // A macro, not a closure: a closure may be compiled as a call without the target
+        // features.
+        macro_rules! chain {
+            ($j:expr) => {{
+                let j = $j;
+                c[j] = sub3(p[j + 1], p[j]);
+                cl2[j] = dot3(isa, c[j], c[j]);
+                let inv = isa.select(isa.gt(cl2[j], zero), isa.rsqrt(cl2[j]), zero);
+                o_t.c[j] = store3(isa, c[j]);
+                o_t.chain_inv[j] = isa.store(inv);
+                o_t.chain_len[j] = isa.store(cl2[j] * inv);
+            }};
+        }
+        p[0] = isa.gather3(xs, &sb.pts[0]);
+        p[1] = isa.gather3(xs, &sb.pts[1]);
+        chain!(0);
+        unroll!(i in [0, 1, 2, 3] {
+            p[i + 2] = isa.gather3(xs, &sb.pts[i + 2]);
+            chain!(i + 1);
+            let m = cross3(isa, c[i], c[i + 1]);
+            let d = add3(c[i], c[i + 1]);
+            let dl2 = dot3(isa, d, d);
+            let dinv = isa.select(isa.gt(dl2, zero), isa.rsqrt(dl2), zero);
+            o_t.long_inv[i] = isa.store(dinv);
+            o_t.long_len[i] = isa.store(dl2 * dinv);
+            let len2 = dot3(isa, m, m);
+            let threshold = deg * cl2[i] * dl2;
+            let inv = isa.select(isa.gt(len2, threshold), isa.rsqrt(len2), zero);
+            let margin = len2 - threshold + isa.load(sb.ghost[i]);
+            min_margin = isa.min(margin, min_margin);
+            let sigma = isa.load(sb.sigma[i]);
+            let sinv = sigma * inv;
+            o_n[i] = store3(isa, scale3(m, sinv));
+            o_t.inv_n[i] = isa.store(sinv);
+            // |N| = 2 A_n, and r = (A_n - A_n0) / A_n0 = |N| / (2 A_n0) - 1.
+            let n2a = len2 * inv;
+            let a0 = isa.load(sb.a0[i]);
+            let r = isa.fma(n2a, isa.load(sb.half_inv_a0[i]), -one);
+            o_t.q[i] = isa.store(half_kl * r);
+            twice_area += n2a;
+            local = isa.fma(a0 * r, r, local);
+            let zsum = p[i][2] + p[i + 1][2] + p[i + 2][2];
+            let nz = sigma * m[2];
+            o_t.nz[i] = isa.store(nz);
+            o_t.zsum[i] = isa.store(sigma * zsum);
+            volume6 = isa.fma(nz, zsum, volume6);
+        });
+    }
+    FaceSums {
+        area: isa.store(isa.splat(0.5) * twice_area),
+        volume6: isa.store(volume6),
+        local: isa.store(local),
+        min_margin: isa.store(min_margin),
+    }
+}
+
+/// The sum of `dz` over the faces at point `j` (faces j - 2, j - 1 and j of the strip):
+/// the prism volume's dz moves the three corners of its face alike.
+#[inline(always)]
+fn point_dz<V: Copy + std::ops::Add<Output = V>>(dz: &[V; K], j: usize) -> V {
+    let faces = j.saturating_sub(2)..(j + 1).min(K);
+    let mut sum = dz[faces.start];
+    for f in faces.skip(1) {
+        sum = sum + dz[f];
+    }
+    sum
+}
+
+/// `acc + a x b`, with fused multiply-adds.
+#[inline(always)]
+fn cross_add<I: Isa>(isa: I, a: [I::V; 3], b: [I::V; 3], acc: [I::V; 3]) -> [I::V; 3] {
+    [
+        isa.fma(-a[2], b[1], isa.fma(a[1], b[2], acc[0])),
+        isa.fma(-a[0], b[2], isa.fma(a[2], b[0], acc[1])),
+        isa.fma(-a[1], b[0], isa.fma(a[0], b[1], acc[2])),
+    ]
+}
+
+/// [`outer_side`] on a closed surface with every term on: the side is half of a hinge,
+/// so share = 1/2 and interior = 1 are constants. Adds (L - L0)^2 to `stretch2`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn closed_side<I: Isa, const GRAD: bool>(
+    isa: I,
+    k: &SideConsts<I::V>,
+    n: [I::V; 3],
+    len: I::V,
+    inv_len: I::V,
+    l0: I::V,
+    ns: [&[f64]; 3],
+    nb: &[u32; W],
+    stretch2: &mut I::V,
+    acc: &mut SideAcc<I::V>,
+    sum_n: &mut [I::V; 3],
+    sum_c: &mut I::V,
+) -> I::V {
+    let dl = len - l0;
+    *stretch2 = isa.fma(dl, dl, *stretch2);
+    let m = isa.gather3(ns, nb);
+    let c = dot3(isa, n, m);
+    let inv_cp = isa.recip(isa.max(k.one + c, k.fold));
+    let f = isa.fma(k.two, inv_cp, -k.one);
+    acc.bend = isa.fma(len, f, acc.bend);
+    acc.min_c = isa.min(c, acc.min_c);
+    // share (dE/dL) = (K_S dl + K_B f / 2) / 2
+    let dedl = isa.fma(k.quarter_k_b, f, k.half_k_s * dl);
+    let dedc = k.neg_k_b * len * inv_cp * inv_cp;
+    if GRAD {
+        for d in 0..3 {
+            sum_n[d] = isa.fma(dedc, m[d], sum_n[d]);
+        }
+        *sum_c = isa.fma(dedc, c, *sum_c);
+    }
+    dedl * inv_len
+}
+
+/// Strip pass 2: the sides' stretching and bending and, with `GRAD`, the gradient of each
+/// strip point into `points`.
+///
+/// `ALL`: every term is on and the surface is closed (the model's usual case), so the
+/// flags are constants and every outer side is half of a hinge.
+#[inline(always)]
+#[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
+    isa: I,
+    blocks: &[StripBlock],
+    gc: &GradCoeffs,
+    all_normals: &[f64],
+    normals: &[[V3; K]],
+    tmp: &[StripTmp],
+    points: &mut [[V3; P]],
+) -> SideSums {
+    let zero = isa.splat(0.0);
+    let k = SideConsts::new(isa, gc);
+    let half_de_da = isa.splat(gc.half_de_da);
+    let de_dv6 = isa.splat(gc.de_dv6);
+    let mut acc = SideAcc::start(isa);
+    let mut inner_bend = zero;
+    // With ALL, the sum of (L - L0)^2 over the outer sides, each an edge's half.
+    let mut closed_stretch = zero;
+    let sides = ALL || gc.sides;
+    let bending = ALL || gc.bending;
+    let area_terms = ALL || gc.area_terms;
+    let volume = ALL || gc.volume;
+    let ns = super::rows(all_normals);
+    for j in 0..tmp.len() {
+        let (sb, t) = (&blocks[j], &tmp[j]);
+        // Face by face, in streaming order, so that few values are live at a time: face i
+        // is complete once the hinge to face i + 1 is done, and point i once face i is.
+        let mut n = [[zero; 3]; K];
+        let mut sum_n = [[zero; 3]; K];
+        let mut sum_c = [zero; K];
+        let mut s_chain = [zero; K + 1];
+        let mut s_long = [zero; K];
+        let mut c = [[zero; 3]; K + 1];
+        // h_j = dE/dc_j, the gradient with respect to the chain vectors; point j then gets
+        // h_{j-1} - h_j (c_j = Q_{j+1} - Q_j). A long side is c_i + c_{i+1}.
+        let mut h = [[zero; 3]; K + 1];
+        let mut dz = [zero; K];
+        n[0] = load3(isa, &normals[j][0]);
+        // A macro, not a closure (see the chain of pass 1).
+        macro_rules! outer {
+            ($i:expr, $len:expr, $inv:expr, $l0:expr, $share:expr, $interior:expr, $nb:expr) => {
+                if ALL {
+                    closed_side::<I, GRAD>(
+                        isa,
+                        &k,
+                        n[$i],
+                        isa.load($len),
+                        isa.load($inv),
+                        isa.load($l0),
+                        ns,
+                        $nb,
+                        &mut closed_stretch,
+                        &mut acc,
+                        &mut sum_n[$i],
+                        &mut sum_c[$i],
+                    )
+                } else {
+                    outer_side::<I, GRAD>(
+                        isa,
+                        &k,
+                        bending,
+                        n[$i],
+                        isa.load($len),
+                        isa.load($inv),
+                        isa.load($l0),
+                        isa.load($share),
+                        isa.load($interior),
+                        ns,
+                        $nb,
+                        &mut acc,
+                        &mut sum_n[$i],
+                        &mut sum_c[$i],
+                    )
+                }
+            };
+        }
+        if sides {
+            s_chain[0] = outer!(
+                0,
+                t.chain_len[0],
+                t.chain_inv[0],
+                sb.chain_l0[0],
+                sb.end_share[0],
+                sb.end_interior[0],
+                &sb.end_nb[0]
+            );
+        }
+        if GRAD {
+            c[0] = load3(isa, &t.c[0]);
+            if sides {
+                h[0] = scale3(c[0], s_chain[0]);
+            }
+        }
+        unroll!(i in [0, 1, 2, 3] {
+            if sides {
+                s_long[i] = outer!(
+                    i,
+                    t.long_len[i],
+                    t.long_inv[i],
+                    sb.long_l0[i],
+                    sb.long_share[i],
+                    sb.long_interior[i],
+                    &sb.long_nb[i]
+                );
+            }
+            if i + 1 < K {
+                // The inner hinge to face i + 1: both faces are in the lane, the whole
+                // edge is done here.
+                let jc = i + 1;
+                n[jc] = load3(isa, &normals[j][jc]);
+                if sides {
+                    let len = isa.load(t.chain_len[jc]);
+                    let dl = len - isa.load(sb.chain_l0[jc]);
+                    acc.stretch = isa.fma(dl, dl, acc.stretch);
+                    let mut dedl = k.k_s * dl;
+                    if bending {
+                        let c = dot3(isa, n[i], n[jc]);
+                        let inv_cp = isa.recip(isa.max(k.one + c, k.fold));
+                        let f = isa.fma(k.two, inv_cp, -k.one);
+                        inner_bend = isa.fma(len, f, inner_bend);
+                        acc.min_c = isa.min(c, acc.min_c);
+                        dedl = isa.fma(k.half_k_b, f, dedl);
+                        let dedc = k.neg_k_b * len * inv_cp * inv_cp;
+                        if GRAD {
+                            for d in 0..3 {
+                                sum_n[i][d] = isa.fma(dedc, n[jc][d], sum_n[i][d]);
+                                sum_n[jc][d] = isa.fma(dedc, n[i][d], sum_n[jc][d]);
+                            }
+                            let dc = dedc * c;
+                            sum_c[i] += dc;
+                            sum_c[jc] += dc;
+                        }
+                    }
+                    s_chain[jc] = dedl * isa.load(t.chain_inv[jc]);
+                }
+            } else if sides {
+                s_chain[K] = outer!(
+                    K - 1,
+                    t.chain_len[K],
+                    t.chain_inv[K],
+                    sb.chain_l0[K],
+                    sb.end_share[1],
+                    sb.end_interior[1],
+                    &sb.end_nb[1]
+                );
+            }
+            if GRAD {
+                c[i + 1] = load3(isa, &t.c[i + 1]);
+                if sides {
+                    h[i + 1] = scale3(c[i + 1], s_chain[i + 1]);
+                    for d in 0..3 {
+                        let sd = s_long[i] * (c[i][d] + c[i + 1][d]);
+                        h[i][d] += sd;
+                        h[i + 1][d] += sd;
+                    }
+                }
+                let mut w = [zero; 3];
+                if area_terms {
+                    // dA_f/dN_f = n / 2, times sigma (the gradients below go through the
+                    // unsigned cross product).
+                    let a = (half_de_da + isa.load(t.q[i])) * isa.load(sb.sigma[i]);
+                    w = scale3(n[i], a);
+                }
+                if bending {
+                    let inv_n = isa.load(t.inv_n[i]);
+                    let v = sub3(sum_n[i], scale3(n[i], sum_c[i]));
+                    for d in 0..3 {
+                        w[d] = isa.fma(v[d], inv_n, w[d]);
+                    }
+                }
+                if volume {
+                    w[2] = isa.fma(de_dv6, isa.load(t.zsum[i]), w[2]);
+                    dz[i] = de_dv6 * isa.load(t.nz[i]);
+                }
+                // d(w . (c_i x c_{i+1})) = (c_{i+1} x w) . dc_i + (w x c_i) . dc_{i+1}
+                h[i] = cross_add(isa, c[i + 1], w, h[i]);
+                h[i + 1] = cross_add(isa, w, c[i], h[i + 1]);
+                // Point i is complete.
+                let mut g = if i == 0 {
+                    [-h[0][0], -h[0][1], -h[0][2]]
+                } else {
+                    sub3(h[i - 1], h[i])
+                };
+                if volume {
+                    g[2] += point_dz(&dz, i);
+                }
+                points[j][i] = store3(isa, g);
+            }
+        });
+        if GRAD {
+            let mut g = sub3(h[K - 1], h[K]);
+            let mut last = h[K];
+            if volume {
+                g[2] += point_dz(&dz, K);
+                last[2] += point_dz(&dz, K + 1);
+            }
+            points[j][K] = store3(isa, g);
+            points[j][K + 1] = store3(isa, last);
+        }
+    }
+    // Each inner hinge counts as the two face sides the per-face sums expect.
+    acc.bend += isa.splat(2.0) * inner_bend;
+    acc.stretch = isa.fma(isa.splat(0.5), closed_stretch, acc.stretch);
+    acc.finish(isa)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use erythro_mesh::MeshOptions;
+    use erythro_mesh::generate::{geodesic, uniform_sphere};
+    use erythro_mesh::nalgebra::Point3;
+
+    /// Every face in exactly one strip or among the leftovers, every strip a strip of
+    /// distinct points; returns the share of faces in strips.
+    fn check_cover(mesh: &TriMesh) -> f64 {
+        let order = super::super::face_order(mesh);
+        let (strips, left) = find_strips(mesh, &order);
+        let mut seen = vec![0u32; mesh.n_faces()];
+        for st in &strips {
+            for (i, &f) in st.faces.iter().enumerate() {
+                seen[f as usize] += 1;
+                let mut fv = mesh.faces()[f as usize];
+                let mut tri = [st.q[i], st.q[i + 1], st.q[i + 2]];
+                fv.sort_unstable();
+                tri.sort_unstable();
+                assert_eq!(fv, tri, "face {i} of a strip is not Q_i Q_i+1 Q_i+2");
+            }
+            for a in 0..P {
+                assert!(!st.q[..a].contains(&st.q[a]), "a strip repeats a point");
+            }
+        }
+        for &f in &left {
+            seen[f as usize] += 1;
+        }
+        assert!(
+            seen.iter().all(|&n| n == 1),
+            "a face is covered {seen:?} times"
+        );
+        (strips.len() * K) as f64 / mesh.n_faces() as f64
+    }
+
+    #[test]
+    fn strips_cover_every_face_once() {
+        let sphere = uniform_sphere(774, 3.27e-6).unwrap();
+        let s = check_cover(&sphere);
+        assert!(s > 0.95, "sphere {s}");
+        let g = check_cover(&geodesic(8, 0, 1.0).unwrap());
+        assert!(g > 0.9, "geodesic {g}");
+        // A tetrahedron has no strip of four faces (it would need six points).
+        let tet = TriMesh::new(
+            vec![
+                Point3::new(1.0, 1.0, 1.0),
+                Point3::new(1.0, -1.0, -1.0),
+                Point3::new(-1.0, 1.0, -1.0),
+                Point3::new(-1.0, -1.0, 1.0),
+            ],
+            vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
+        )
+        .unwrap();
+        assert_eq!(check_cover(&tet), 0.0);
+        // An open cap: faces with boundary sides.
+        let cap = geodesic(4, 0, 1.0).unwrap();
+        let p = cap.positions();
+        let faces: Vec<[u32; 3]> = cap
+            .faces()
+            .iter()
+            .copied()
+            .filter(|f| f.iter().all(|&v| p[v as usize].z > -0.2))
+            .collect();
+        let mut used: Vec<u32> = faces.iter().flatten().copied().collect();
+        used.sort_unstable();
+        used.dedup();
+        let positions = used.iter().map(|&v| p[v as usize]).collect();
+        let faces = faces
+            .iter()
+            .map(|f| f.map(|v| used.binary_search(&v).unwrap() as u32))
+            .collect();
+        let options = MeshOptions::default().with_allow_open(true);
+        let open = TriMesh::with_options(positions, faces, &options).unwrap();
+        assert!(!open.topology().boundary_edges().is_empty());
+        assert!(check_cover(&open) > 0.8);
+    }
+}
