@@ -12,9 +12,10 @@ use std::sync::Arc;
 
 /// Meshes with at least this many vertices use the rayon path under [`Parallelism::Auto`].
 ///
-/// Measured on the 2-core development machine (two threads win from about 4,000 nodes): see
-/// `docs/model.md`.
-pub const PARALLEL_THRESHOLD: usize = 4_000;
+/// Measured on the 2-core development machine: two threads win reliably from about 20,000
+/// nodes, and at 10,242 they win or lose depending on the machine's other load (see
+/// `docs/model.md`).
+pub const PARALLEL_THRESHOLD: usize = 20_000;
 
 /// Which evaluation path a [`Model`] uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
