@@ -80,11 +80,11 @@ pub(crate) struct Prepared {
     l0: Vec<V3>,
     interior: Vec<V3>,
     share: Vec<V3>,
-    /// Reference face areas A_n0 (m^2) and their inverses; 0 for ghosts.
+    /// Reference face areas A_n0 (m^2) and 1 / (2 A_n0) (1/m^2); 0 for ghosts.
     a0: Vec<F8>,
+    half_inv_a0: Vec<F8>,
     /// 0 for a face, +inf for a ghost: lifts ghosts out of the degenerate-face test.
     ghost: Vec<F8>,
-    inv_a0: Vec<F8>,
     /// Per vertex block, its slots: the strip points and face corners at its eight
     /// vertices, as offsets into the flat corner gradients; padding names the zero block.
     slots: Vec<[u32; W]>,
@@ -108,6 +108,40 @@ fn face_order(mesh: &TriMesh) -> Vec<u32> {
         v
     });
     order
+}
+
+/// The face across edge `e` from face `f`, or `NO_FACE` on a boundary edge.
+pub(super) fn across(mesh: &TriMesh, e: usize, f: u32) -> u32 {
+    let [f1, f2] = mesh.topology().edge_faces()[e];
+    if f1 == f { f2 } else { f1 }
+}
+
+/// What the kernel keeps of a face side whose other face is in another lane.
+pub(super) struct OuterSide {
+    /// The face's share of the edge's stretching: 1/2 inside, 1 on the boundary.
+    pub share: f64,
+    /// 1 for a hinge, 0 on the boundary.
+    pub interior: f64,
+    /// Where the other face's normal starts in the flat normals (the face's own normal on
+    /// the boundary, which has n.n = 1 and so no bending).
+    pub nb: u32,
+}
+
+impl OuterSide {
+    pub fn new(mesh: &TriMesh, nrm_of_face: &[u32], f: u32, e: usize) -> Self {
+        match across(mesh, e, f) {
+            NO_FACE => Self {
+                share: 1.0,
+                interior: 0.0,
+                nb: nrm_of_face[f as usize],
+            },
+            other => Self {
+                share: 0.5,
+                interior: 1.0,
+                nb: nrm_of_face[other as usize],
+            },
+        }
+    }
 }
 
 impl Prepared {
@@ -137,7 +171,7 @@ impl Prepared {
         let mut interior = vec![[F8::ZERO; 3]; nfb];
         let mut share = vec![[F8::ZERO; 3]; nfb];
         let mut a0 = vec![F8::ZERO; nfb];
-        let mut inv_a0 = vec![F8::ZERO; nfb];
+        let mut half_inv_a0 = vec![F8::ZERO; nfb];
         let mut ghost = vec![F8::splat(f64::INFINITY); nfb];
         for f in 0..nfb * W {
             let (b, l) = (f / W, f % W);
@@ -153,20 +187,14 @@ impl Prepared {
             for k in 0..3 {
                 corners[b][k][l] = 3 * v[k];
                 let e = es[k] as usize;
-                let [f1, f2] = topo.edge_faces()[e];
                 l0[b][k].0[l] = reference.edge_lengths()[e];
-                if f2 == NO_FACE {
-                    share[b][k].0[l] = 1.0;
-                } else {
-                    let other = if f1 as usize == mf { f2 } else { f1 };
-                    nb[b][k][l] = nrm_of_face[other as usize];
-                    interior[b][k].0[l] = 1.0;
-                    share[b][k].0[l] = 0.5;
-                }
+                let side = OuterSide::new(mesh, &nrm_of_face, mf as u32, e);
+                (share[b][k].0[l], interior[b][k].0[l], nb[b][k][l]) =
+                    (side.share, side.interior, side.nb);
             }
             ghost[b].0[l] = 0.0;
             a0[b].0[l] = reference.face_areas()[mf];
-            inv_a0[b].0[l] = 1.0 / reference.face_areas()[mf];
+            half_inv_a0[b].0[l] = 0.5 / reference.face_areas()[mf];
         }
 
         // Flat corner gradients: the strip blocks (3 P rows), the face blocks (9 rows), a
@@ -209,7 +237,7 @@ impl Prepared {
         Self {
             n_vertices: nv,
             strips: strip_blocks,
-            closed: topo.boundary_edges().is_empty(),
+            closed: topo.is_closed(),
             nrm_of_face,
             corners,
             nb,
@@ -218,7 +246,7 @@ impl Prepared {
             share,
             a0,
             ghost,
-            inv_a0,
+            half_inv_a0,
             slots,
             slot_start,
             edges: topo.edges().to_vec(),
@@ -353,6 +381,83 @@ impl FaceSums {
     }
 }
 
+/// [`FaceSums`] while a pass runs, in registers.
+struct FaceAcc<I: Isa> {
+    isa: I,
+    /// Sum of |N| (m^2): twice the area.
+    twice_area: I::V,
+    volume6: I::V,
+    local: I::V,
+    min_margin: I::V,
+}
+
+impl<I: Isa> FaceAcc<I> {
+    #[inline(always)]
+    fn start(isa: I) -> Self {
+        let zero = isa.splat(0.0);
+        Self {
+            isa,
+            twice_area: zero,
+            volume6: zero,
+            local: zero,
+            min_margin: isa.splat(f64::INFINITY),
+        }
+    }
+
+    /// Adds a block of faces: |N|^2 (m^4), the squared lengths of the two sides at the
+    /// corner of the degenerate-face test (m^2), the ghost lift, A_n0 (m^2) and
+    /// 1 / (2 A_n0), N_z (m^2) and the corners' z summed (m). Returns 1/|N| (0 on a
+    /// degenerate face) and r = (A_n - A_n0) / A_n0.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn add(
+        &mut self,
+        len2: I::V,
+        side2: [I::V; 2],
+        ghost: I::V,
+        a0: I::V,
+        half_inv_a0: I::V,
+        nz: I::V,
+        zsum: I::V,
+    ) -> (I::V, I::V) {
+        let isa = self.isa;
+        let threshold = isa.splat(DEGENERATE_SIN2) * side2[0] * side2[1];
+        let zero = isa.splat(0.0);
+        let inv = isa.select(isa.gt(len2, threshold), isa.rsqrt(len2), zero);
+        // A lane at or below zero is a degenerate face (ghosts are lifted to +inf); NaN
+        // coordinates are not degenerate (they surface as Status::NonFinite), and a NaN
+        // margin leaves the minimum alone.
+        let margin = len2 - threshold + ghost;
+        self.min_margin = isa.min(margin, self.min_margin);
+        // |N| = 2 A_n, and r = |N| / (2 A_n0) - 1.
+        let n2a = len2 * inv;
+        let r = isa.fma(n2a, half_inv_a0, -isa.splat(1.0));
+        self.twice_area += n2a;
+        self.local = isa.fma(a0 * r, r, self.local);
+        // Prism construction (Eqs 11-12): signed projected xy area N_z / 2 times mean z.
+        self.volume6 = isa.fma(nz, zsum, self.volume6);
+        (inv, r)
+    }
+
+    #[inline(always)]
+    fn finish(self) -> FaceSums {
+        let isa = self.isa;
+        FaceSums {
+            area: isa.store(isa.splat(0.5) * self.twice_area),
+            volume6: isa.store(self.volume6),
+            local: isa.store(self.local),
+            min_margin: isa.store(self.min_margin),
+        }
+    }
+}
+
+/// 1/sqrt(x) for x > 0, and 0 otherwise (a side of zero length, a ghost's).
+#[inline(always)]
+fn inv_sqrt_or_zero<I: Isa>(isa: I, x: I::V) -> I::V {
+    let zero = isa.splat(0.0);
+    isa.select(isa.gt(x, zero), isa.rsqrt(x), zero)
+}
+
 #[derive(Debug, Clone, Copy)]
 struct SideSums {
     /// Sum over face sides of share (L - L0)^2 (m^2).
@@ -406,7 +511,7 @@ impl<V: Copy> SideAcc<V> {
     }
 }
 
-/// The constants of a face side's stretching and bending, splatted.
+/// The constants of pass 2, splatted.
 struct SideConsts<V> {
     k_s: V,
     neg_k_b: V,
@@ -416,6 +521,8 @@ struct SideConsts<V> {
     one: V,
     two: V,
     fold: V,
+    half_de_da: V,
+    de_dv6: V,
 }
 
 impl<V> SideConsts<V> {
@@ -430,6 +537,8 @@ impl<V> SideConsts<V> {
             one: isa.splat(1.0),
             two: isa.splat(2.0),
             fold: isa.splat(FOLD_TOLERANCE),
+            half_de_da: isa.splat(gc.half_de_da),
+            de_dv6: isa.splat(gc.de_dv6),
         }
     }
 }
@@ -503,6 +612,67 @@ impl GradCoeffs {
     fn all(&self) -> bool {
         self.sides && self.bending && self.area_terms && self.volume
     }
+
+    /// The flags, all `true` (constants, so their branches fold away) with `all`.
+    #[inline(always)]
+    fn terms(&self, all: bool) -> Terms {
+        Terms {
+            sides: all || self.sides,
+            bending: all || self.bending,
+            area_terms: all || self.area_terms,
+            volume: all || self.volume,
+        }
+    }
+}
+
+/// Which kinds of work pass 2 does: the sides (stretching or bending on), bending, the
+/// area terms, the volume term.
+#[derive(Clone, Copy)]
+struct Terms {
+    sides: bool,
+    bending: bool,
+    area_terms: bool,
+    volume: bool,
+}
+
+/// W = dE/dN of one face and the prism volume's dz (the same at its three corners), from
+/// its unit normal `n`, `area` = (dE/dA_f) / 2 (dA_f/dN_f = n / 2), the bending sums of its
+/// sides (dE/dc n_other and dE/dc c), 1/|N|, the corners' z summed and N_z. A strip face
+/// passes `area`, `inv_n` and `zsum` times its sigma, for W times sigma.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn face_w<I: Isa>(
+    isa: I,
+    t: Terms,
+    k: &SideConsts<I::V>,
+    n: [I::V; 3],
+    area: I::V,
+    sum_n: [I::V; 3],
+    sum_c: I::V,
+    inv_n: I::V,
+    zsum: I::V,
+    nz: I::V,
+) -> ([I::V; 3], I::V) {
+    let zero = isa.splat(0.0);
+    let mut w = [zero; 3];
+    if t.area_terms {
+        w = scale3(n, area);
+    }
+    if t.bending {
+        // dc/dN_1 = (n_2 - c n_1) / |N_1|, summed over the sides:
+        // sum(dE/dc n_other) - n sum(dE/dc c).
+        let v = sub3(sum_n, scale3(n, sum_c));
+        for d in 0..3 {
+            w[d] = isa.fma(v[d], inv_n, w[d]);
+        }
+    }
+    let mut dz = zero;
+    if t.volume {
+        // V_f = N_z (z_a + z_b + z_c) / 6
+        w[2] = isa.fma(k.de_dv6, zsum, w[2]);
+        dz = k.de_dv6 * nz;
+    }
+    (w, dz)
 }
 
 #[inline(always)]
@@ -562,11 +732,7 @@ fn face_pass<I: Isa>(
     tmp: &mut [FaceTmp],
 ) -> FaceSums {
     let half_kl = isa.splat(0.5 * k_local);
-    let deg = isa.splat(DEGENERATE_SIN2);
-    let half = isa.splat(0.5);
-    let zero = isa.splat(0.0);
-    let (mut area, mut volume6, mut local) = (zero, zero, zero);
-    let mut min_margin = isa.splat(f64::INFINITY);
+    let mut acc = FaceAcc::start(isa);
     let xs = [x, &x[1.min(x.len())..], &x[2.min(x.len())..]];
     for (j, (o_n, o_t)) in normals.iter_mut().zip(tmp.iter_mut()).enumerate() {
         let b = b0 + j;
@@ -578,25 +744,24 @@ fn face_pass<I: Isa>(
         let e2 = sub3(pc, pa);
         let e3 = sub3(e2, e1);
         let n = cross3(isa, e1, e2);
-        let len2 = dot3(isa, n, n);
         let l2 = [dot3(isa, e1, e1), dot3(isa, e3, e3), dot3(isa, e2, e2)];
-        let threshold = deg * l2[0] * l2[2];
-        let inv = isa.select(isa.gt(len2, threshold), isa.rsqrt(len2), zero);
-        // A lane at or below zero is a degenerate face (ghosts are lifted to +inf); NaN
-        // coordinates are not degenerate (they surface as Status::NonFinite), and a NaN
-        // margin leaves the minimum alone.
-        let margin = len2 - threshold + isa.load(prep.ghost[b]);
-        min_margin = isa.min(margin, min_margin);
-        *o_n = store3(isa, scale3(n, inv));
-        let inv_len = [
-            isa.select(isa.gt(l2[0], zero), isa.rsqrt(l2[0]), zero),
-            isa.select(isa.gt(l2[1], zero), isa.rsqrt(l2[1]), zero),
-            isa.select(isa.gt(l2[2], zero), isa.rsqrt(l2[2]), zero),
-        ];
-        let a = half * len2 * inv;
-        let a0 = isa.load(prep.a0[b]);
-        let r = (a - a0) * isa.load(prep.inv_a0[b]);
         let zsum = pa[2] + pb[2] + pc[2];
+        let (inv, r) = acc.add(
+            dot3(isa, n, n),
+            [l2[0], l2[2]],
+            isa.load(prep.ghost[b]),
+            isa.load(prep.a0[b]),
+            isa.load(prep.half_inv_a0[b]),
+            n[2],
+            zsum,
+        );
+        *o_n = store3(isa, scale3(n, inv));
+        // Not `map`: its closure may be compiled without the target features.
+        let inv_len = [
+            inv_sqrt_or_zero(isa, l2[0]),
+            inv_sqrt_or_zero(isa, l2[1]),
+            inv_sqrt_or_zero(isa, l2[2]),
+        ];
         *o_t = FaceTmp {
             e1: store3(isa, e1),
             e2: store3(isa, e2),
@@ -610,17 +775,8 @@ fn face_pass<I: Isa>(
             nz: isa.store(n[2]),
             zsum: isa.store(zsum),
         };
-        area += a;
-        // Prism construction (Eqs 11-12): signed projected xy area N_z / 2 times mean z.
-        volume6 = isa.fma(n[2], zsum, volume6);
-        local = isa.fma(a0 * r, r, local);
     }
-    FaceSums {
-        area: isa.store(area),
-        volume6: isa.store(volume6),
-        local: isa.store(local),
-        min_margin: isa.store(min_margin),
-    }
+    acc.finish()
 }
 
 /// [`side_pass`] specialised for "with gradient" and for "every term on" (its branches then
@@ -661,14 +817,9 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
 ) -> SideSums {
     let zero = isa.splat(0.0);
     let k = SideConsts::new(isa, gc);
-    let half_de_da = isa.splat(gc.half_de_da);
-    let de_dv6 = isa.splat(gc.de_dv6);
     let mut acc = SideAcc::start(isa);
     // With ALL (every term on, the model's usual case) the flags are constants.
-    let sides = ALL || gc.sides;
-    let bending = ALL || gc.bending;
-    let area_terms = ALL || gc.area_terms;
-    let volume = ALL || gc.volume;
+    let terms = gc.terms(ALL);
     let ns = rows(all_normals);
     for j in 0..tmp.len() {
         let b = b0 + j;
@@ -677,12 +828,12 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
         let mut s = [zero; 3];
         let mut sum_n = [zero; 3];
         let mut sum_c = zero;
-        if sides {
+        if terms.sides {
             for k3 in 0..3 {
                 s[k3] = outer_side::<I, GRAD>(
                     isa,
                     &k,
-                    bending,
+                    terms.bending,
                     n,
                     isa.load(t.len[k3]),
                     isa.load(t.inv_len[k3]),
@@ -700,31 +851,23 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
         if !GRAD {
             continue;
         }
-        let mut w = [zero; 3];
-        if area_terms {
-            // dA_f/dN_f = n / 2
-            w = scale3(n, half_de_da + isa.load(t.q));
-        }
-        if bending {
-            // dc/dN_1 = (n_2 - c n_1) / |N_1|, summed over the three sides:
-            // sum(dE/dc n_other) - n sum(dE/dc c).
-            let inv_n = isa.load(t.inv_n);
-            let v = sub3(sum_n, scale3(n, sum_c));
-            for d in 0..3 {
-                w[d] = isa.fma(v[d], inv_n, w[d]);
-            }
-        }
-        let mut dz = zero;
-        if volume {
-            // V_f = N_z (z_a + z_b + z_c) / 6
-            w[2] = isa.fma(de_dv6, isa.load(t.zsum), w[2]);
-            dz = de_dv6 * isa.load(t.nz);
-        }
+        let (w, dz) = face_w(
+            isa,
+            terms,
+            &k,
+            n,
+            k.half_de_da + isa.load(t.q),
+            sum_n,
+            sum_c,
+            isa.load(t.inv_n),
+            isa.load(t.zsum),
+            isa.load(t.nz),
+        );
         let (e1, e2) = (load3(isa, &t.e1), load3(isa, &t.e2));
         // d(W . (e1 x e2)) = (e2 x W) . de1 + (W x e1) . de2
         let mut gb = cross3(isa, e2, w);
         let mut gcc = cross3(isa, w, e1);
-        if sides {
+        if terms.sides {
             // The face's share of s_e (x_a - x_b) for the sides (v0,v1), (v1,v2), (v2,v0):
             // e1 = b - a, b - c = e1 - e2 and e2 = c - a.
             let bc = sub3(e1, e2);

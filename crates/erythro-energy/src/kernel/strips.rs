@@ -13,8 +13,8 @@
 
 use super::lanes::{F8, Isa, W};
 use super::{
-    FaceSums, GradCoeffs, SideAcc, SideConsts, SideSums, V3, add3, cross3, dot3, load3, outer_side,
-    scale3, store3, sub3,
+    FaceAcc, FaceSums, GradCoeffs, OuterSide, SideAcc, SideConsts, SideSums, V3, across, add3,
+    cross3, dot3, face_w, inv_sqrt_or_zero, load3, outer_side, scale3, store3, sub3,
 };
 use crate::reference::ReferenceState;
 use erythro_mesh::{NO_FACE, TriMesh};
@@ -138,12 +138,7 @@ pub(crate) fn find_strips(mesh: &TriMesh, order: &[u32]) -> (Vec<Strip>, Vec<u32
     let topo = mesh.topology();
     let faces = mesh.faces();
     let adj: Vec<[u32; 3]> = (0..faces.len())
-        .map(|f| {
-            topo.face_edges()[f].map(|e| {
-                let [f1, f2] = topo.edge_faces()[e as usize];
-                if f1 as usize == f { f2 } else { f1 }
-            })
-        })
+        .map(|f| topo.face_edges()[f].map(|e| across(mesh, e as usize, f as u32)))
         .collect();
     let mut used = vec![false; faces.len()];
     let mut strips = Vec::new();
@@ -218,17 +213,7 @@ pub(crate) fn strip_blocks(
             .expect("the side belongs to the face");
         topo.face_edges()[f as usize][k] as usize
     };
-    // (share, interior, where the other face's normal starts) of side (u, v) of face f.
-    let outer = |f: u32, u: u32, v: u32| -> (f64, f64, u32) {
-        let e = edge_of(f, u, v);
-        let [f1, f2] = topo.edge_faces()[e];
-        if f2 == NO_FACE {
-            (1.0, 0.0, nrm_of_face[f as usize])
-        } else {
-            let other = if f1 == f { f2 } else { f1 };
-            (0.5, 1.0, nrm_of_face[other as usize])
-        }
-    };
+    let outer = |f: u32, u: u32, v: u32| OuterSide::new(mesh, nrm_of_face, f, edge_of(f, u, v));
     let ghost_block = StripBlock {
         pts: [[0; W]; P],
         end_nb: [[0; W]; 2],
@@ -262,10 +247,10 @@ pub(crate) fn strip_blocks(
             b.ghost[i].0[l] = 0.0;
             let e = edge_of(f, q[i], q[i + 2]);
             b.long_l0[i].0[l] = reference.edge_lengths()[e];
-            let (share, interior, nb) = outer(f, q[i], q[i + 2]);
-            b.long_share[i].0[l] = share;
-            b.long_interior[i].0[l] = interior;
-            b.long_nb[i][l] = nb;
+            let side = outer(f, q[i], q[i + 2]);
+            b.long_share[i].0[l] = side.share;
+            b.long_interior[i].0[l] = side.interior;
+            b.long_nb[i][l] = side.nb;
         }
         for j in 0..=K {
             let f = st.faces[j.min(K - 1)];
@@ -275,10 +260,10 @@ pub(crate) fn strip_blocks(
             .into_iter()
             .enumerate()
         {
-            let (share, interior, nb) = outer(f, q[j], q[j + 1]);
-            b.end_share[end].0[l] = share;
-            b.end_interior[end].0[l] = interior;
-            b.end_nb[end][l] = nb;
+            let side = outer(f, q[j], q[j + 1]);
+            b.end_share[end].0[l] = side.share;
+            b.end_interior[end].0[l] = side.interior;
+            b.end_nb[end][l] = side.nb;
         }
     }
     blocks
@@ -315,11 +300,8 @@ pub(crate) fn strip_face_pass<I: Isa>(
     tmp: &mut [StripTmp],
 ) -> FaceSums {
     let half_kl = isa.splat(0.5 * k_local);
-    let deg = isa.splat(super::DEGENERATE_SIN2);
-    let one = isa.splat(1.0);
     let zero = isa.splat(0.0);
-    let (mut twice_area, mut volume6, mut local) = (zero, zero, zero);
-    let mut min_margin = isa.splat(f64::INFINITY);
+    let mut acc = FaceAcc::start(isa);
     let xs = [x, &x[1.min(x.len())..], &x[2.min(x.len())..]];
     for ((sb, o_n), o_t) in blocks.iter().zip(normals.iter_mut()).zip(tmp.iter_mut()) {
         // In streaming order, point by point, so that few values are live at a time.
@@ -333,7 +315,7 @@ pub(crate) fn strip_face_pass<I: Isa>(
                 let j = $j;
                 c[j] = sub3(p[j + 1], p[j]);
                 cl2[j] = dot3(isa, c[j], c[j]);
-                let inv = isa.select(isa.gt(cl2[j], zero), isa.rsqrt(cl2[j]), zero);
+                let inv = inv_sqrt_or_zero(isa, cl2[j]);
                 o_t.c[j] = store3(isa, c[j]);
                 o_t.chain_inv[j] = isa.store(inv);
                 o_t.chain_len[j] = isa.store(cl2[j] * inv);
@@ -348,38 +330,31 @@ pub(crate) fn strip_face_pass<I: Isa>(
             let m = cross3(isa, c[i], c[i + 1]);
             let d = add3(c[i], c[i + 1]);
             let dl2 = dot3(isa, d, d);
-            let dinv = isa.select(isa.gt(dl2, zero), isa.rsqrt(dl2), zero);
+            let dinv = inv_sqrt_or_zero(isa, dl2);
             o_t.long_inv[i] = isa.store(dinv);
             o_t.long_len[i] = isa.store(dl2 * dinv);
-            let len2 = dot3(isa, m, m);
-            let threshold = deg * cl2[i] * dl2;
-            let inv = isa.select(isa.gt(len2, threshold), isa.rsqrt(len2), zero);
-            let margin = len2 - threshold + isa.load(sb.ghost[i]);
-            min_margin = isa.min(margin, min_margin);
             let sigma = isa.load(sb.sigma[i]);
+            let nz = sigma * m[2];
+            let zsum = p[i][2] + p[i + 1][2] + p[i + 2][2];
+            // The degenerate-face test at corner Q_i, between c_i and the long side.
+            let (inv, r) = acc.add(
+                dot3(isa, m, m),
+                [cl2[i], dl2],
+                isa.load(sb.ghost[i]),
+                isa.load(sb.a0[i]),
+                isa.load(sb.half_inv_a0[i]),
+                nz,
+                zsum,
+            );
             let sinv = sigma * inv;
             o_n[i] = store3(isa, scale3(m, sinv));
             o_t.inv_n[i] = isa.store(sinv);
-            // |N| = 2 A_n, and r = (A_n - A_n0) / A_n0 = |N| / (2 A_n0) - 1.
-            let n2a = len2 * inv;
-            let a0 = isa.load(sb.a0[i]);
-            let r = isa.fma(n2a, isa.load(sb.half_inv_a0[i]), -one);
             o_t.q[i] = isa.store(half_kl * r);
-            twice_area += n2a;
-            local = isa.fma(a0 * r, r, local);
-            let zsum = p[i][2] + p[i + 1][2] + p[i + 2][2];
-            let nz = sigma * m[2];
             o_t.nz[i] = isa.store(nz);
             o_t.zsum[i] = isa.store(sigma * zsum);
-            volume6 = isa.fma(nz, zsum, volume6);
         });
     }
-    FaceSums {
-        area: isa.store(isa.splat(0.5) * twice_area),
-        volume6: isa.store(volume6),
-        local: isa.store(local),
-        min_margin: isa.store(min_margin),
-    }
+    acc.finish()
 }
 
 /// The sum of `dz` over the faces at point `j` (faces j - 2, j - 1 and j of the strip):
@@ -460,16 +435,12 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
 ) -> SideSums {
     let zero = isa.splat(0.0);
     let k = SideConsts::new(isa, gc);
-    let half_de_da = isa.splat(gc.half_de_da);
-    let de_dv6 = isa.splat(gc.de_dv6);
     let mut acc = SideAcc::start(isa);
     let mut inner_bend = zero;
     // With ALL, the sum of (L - L0)^2 over the outer sides, each an edge's half.
     let mut closed_stretch = zero;
-    let sides = ALL || gc.sides;
-    let bending = ALL || gc.bending;
-    let area_terms = ALL || gc.area_terms;
-    let volume = ALL || gc.volume;
+    let terms = gc.terms(ALL);
+    let (sides, bending, volume) = (terms.sides, terms.bending, terms.volume);
     let ns = super::rows(all_normals);
     for j in 0..tmp.len() {
         let (sb, t) = (&blocks[j], &tmp[j]);
@@ -604,24 +575,21 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                         h[i + 1][d] += sd;
                     }
                 }
-                let mut w = [zero; 3];
-                if area_terms {
-                    // dA_f/dN_f = n / 2, times sigma (the gradients below go through the
-                    // unsigned cross product).
-                    let a = (half_de_da + isa.load(t.q[i])) * isa.load(sb.sigma[i]);
-                    w = scale3(n[i], a);
-                }
-                if bending {
-                    let inv_n = isa.load(t.inv_n[i]);
-                    let v = sub3(sum_n[i], scale3(n[i], sum_c[i]));
-                    for d in 0..3 {
-                        w[d] = isa.fma(v[d], inv_n, w[d]);
-                    }
-                }
-                if volume {
-                    w[2] = isa.fma(de_dv6, isa.load(t.zsum[i]), w[2]);
-                    dz[i] = de_dv6 * isa.load(t.nz[i]);
-                }
+                // W times sigma: the gradients below go through the unsigned cross
+                // product.
+                let (w, dz_i) = face_w(
+                    isa,
+                    terms,
+                    &k,
+                    n[i],
+                    (k.half_de_da + isa.load(t.q[i])) * isa.load(sb.sigma[i]),
+                    sum_n[i],
+                    sum_c[i],
+                    isa.load(t.inv_n[i]),
+                    isa.load(t.zsum[i]),
+                    isa.load(t.nz[i]),
+                );
+                dz[i] = dz_i;
                 // d(w . (c_i x c_{i+1})) = (c_{i+1} x w) . dc_i + (w x c_i) . dc_{i+1}
                 h[i] = cross_add(isa, c[i + 1], w, h[i]);
                 h[i + 1] = cross_add(isa, w, c[i], h[i + 1]);
