@@ -530,6 +530,14 @@ fn gather(b: [f64; 3], idx: &[u32], l: &[f64], z: &[[f64; 3]]) -> [f64; 3] {
 mod tests {
     use super::*;
 
+    /// The largest |a_i - b_i|.
+    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(u, v)| (u - v).abs())
+            .fold(0.0, f64::max)
+    }
+
     /// P x for the shifted Laplacian of `edges` over `_n` nodes.
     fn apply(_n: usize, edges: &[[u32; 2]], shift: f64, x: &[f64]) -> Vec<f64> {
         let mut b: Vec<f64> = x.iter().map(|x| shift * x).collect();
@@ -611,30 +619,18 @@ mod tests {
         let mut y = apply_biharmonic(n, &edges, b, c, &x);
         let mut halves = y.clone();
         p.solve(&mut y);
-        let err = y
-            .iter()
-            .zip(&x)
-            .map(|(u, v)| (u - v).abs())
-            .fold(0.0, f64::max);
+        let err = max_diff(&y, &x);
         assert!(err < 1e-10, "{err}");
         p.lower_solve(&mut halves);
         p.upper_solve(&mut halves);
-        let err = halves
-            .iter()
-            .zip(&x)
-            .map(|(u, v)| (u - v).abs())
-            .fold(0.0, f64::max);
+        let err = max_diff(&halves, &x);
         assert!(err < 1e-10, "{err}");
         // The congruence L^-1 P L^-T is the identity.
         let mut u = x.clone();
         p.upper_solve(&mut u);
         let mut pu = apply_biharmonic(n, &edges, b, c, &u);
         p.lower_solve(&mut pu);
-        let err = pu
-            .iter()
-            .zip(&x)
-            .map(|(u, v)| (u - v).abs())
-            .fold(0.0, f64::max);
+        let err = max_diff(&pu, &x);
         assert!(err < 1e-10, "{err}");
         // b = 0 is the shifted Laplacian; the L^2 stencil fills more.
         let lap = LaplacianPreconditioner::biharmonic(n, &edges, 0.0, c, 0.0).unwrap();
@@ -680,11 +676,7 @@ mod tests {
             .collect();
         let mut b = apply(n, &edges, shift, &x);
         p.solve(&mut b);
-        let err = b
-            .iter()
-            .zip(&x)
-            .map(|(u, v)| (u - v).abs())
-            .fold(0.0, f64::max);
+        let err = max_diff(&b, &x);
         assert!(err < 1e-10, "{err}");
     }
 }
