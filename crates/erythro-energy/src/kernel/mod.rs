@@ -1244,7 +1244,6 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         };
     }
 
-    let all_normals: &[f64] = bytemuck::cast_slice(&ws.normals);
     let min_c = ss.min_c.min_lane();
     let degenerate = if needs_faces && fs.min_margin.min_lane() <= 0.0 {
         first_degenerate(prep, all_normals)
