@@ -2,9 +2,10 @@
 
 mod common;
 
-use common::{R, icosphere, open_cap, perturbed};
+use common::{R, icosphere, max_diff, max_norm, open_cap, perturbed};
 use erythro_energy::{Energy, Model, Moduli, Parallelism, Status, Workspace};
 use erythro_mesh::TriMesh;
+use erythro_mesh::generate::uniform_sphere;
 use erythro_mesh::nalgebra::{Point3, Rotation3, Vector3};
 
 /// A model of the paper's moduli on a subdivided icosahedron, and a perturbed state of it.
@@ -21,10 +22,6 @@ fn gradient(term: &dyn Energy, x: &[Point3<f64>], ws: &mut Workspace) -> Vec<Vec
     let (_, status) = term.energy_and_accumulate_gradient(x, &mut g, ws);
     assert_eq!(status, Status::Ok);
     g
-}
-
-fn max_norm(g: &[Vector3<f64>]) -> f64 {
-    g.iter().map(|v| v.norm()).fold(0.0, f64::max)
 }
 
 /// Central differences with step eps^(1/3) times the edge length, every coordinate.
@@ -283,11 +280,7 @@ fn serial_and_parallel_agree() {
     for (ea, eb) in a.energies.named().iter().zip(b.energies.named()) {
         assert!((ea.1 - eb.1).abs() <= 1e-12 * ea.1.abs(), "{}", ea.0);
     }
-    let err = g_s
-        .iter()
-        .zip(&g_p)
-        .map(|(p, q)| (p - q).norm())
-        .fold(0.0, f64::max);
+    let err = max_diff(&g_s, &g_p);
     assert!(
         err <= 1e-12 * max_norm(&g_s),
         "serial/parallel gradient differ by {err:e}"
@@ -392,4 +385,43 @@ fn model_and_terms_are_send_and_sync() {
     check::<Model>();
     check::<erythro_energy::Bending>();
     check::<Workspace>();
+}
+
+/// More vertices than one chunk of the vertex pass (2,048): the serial path walks the
+/// chunks in turn, the parallel one hands them to tasks; both must give the same gradient,
+/// written or added to what the buffer held.
+#[test]
+fn serial_and_parallel_agree_across_vertex_chunks() {
+    let mesh = uniform_sphere(5003, R).unwrap();
+    let x = perturbed(&mesh, 0.02 * R, 11);
+    let start = vec![Vector3::new(1e-10, -2e-10, 3e-10); x.len()];
+    let run = |par: Parallelism| {
+        let model = Model::new(&mesh, Moduli::paper())
+            .unwrap()
+            .with_parallelism(par);
+        let mut ws = model.workspace();
+        let mut g = start.clone();
+        let ev = model.energy_and_gradient_into(&x, &mut g, &mut ws);
+        assert_eq!(ev.status, Status::Ok, "{par:?}");
+        let mut acc = start.clone();
+        let ev2 = model.energy_and_accumulate_gradient(&x, &mut acc, &mut ws);
+        assert_eq!(ev2.status, Status::Ok, "{par:?}");
+        for ((a, g), s) in acc.iter().zip(&g).zip(&start) {
+            assert!((a - (g + s)).norm() <= 1e-15 * (g.norm() + s.norm()));
+        }
+        (ev.energies.total(), g)
+    };
+    let (es, gs) = run(Parallelism::Serial);
+    let (ep, gp) = run(Parallelism::Parallel);
+    assert!((es - ep).abs() <= 1e-12 * es.abs(), "{es:e} vs {ep:e}");
+    let scale = gs.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let err = gs
+        .iter()
+        .zip(&gp)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        err <= 1e-13 * scale,
+        "gradients differ by {err:e} of {scale:e}"
+    );
 }

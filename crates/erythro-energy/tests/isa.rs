@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{R, icosphere, open_cap, perturbed};
+use common::{R, icosphere, max_diff, max_norm, open_cap, perturbed};
 use erythro_energy::{Model, Moduli, Parallelism, Status, active_isa, force_avx2, force_baseline};
 use erythro_mesh::generate::uniform_sphere;
 use erythro_mesh::nalgebra::{Point3, Vector3};
@@ -92,13 +92,9 @@ fn agree_on(mesh: &erythro_mesh::TriMesh) {
                         "{name} {par:?} {term}: {a:e} vs {b:e}"
                     );
                 }
-                let scale = ga.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                let scale = max_norm(&ga);
                 assert!(scale > 0.0, "{name}");
-                let err = ga
-                    .iter()
-                    .zip(&gb)
-                    .map(|(p, q)| (p - q).norm())
-                    .fold(0.0, f64::max);
+                let err = max_diff(&ga, &gb);
                 assert!(
                     err <= 1e-12 * scale,
                     "{name} {par:?}: gradients differ by {err:e} of {scale:e}"

@@ -173,23 +173,9 @@ pub(crate) trait Isa: Copy + Send + Sync {
     /// 1/x for finite x > 0, to within a few ulp.
     fn recip(self, x: Self::V) -> Self::V;
 
-    /// The lanes of `g` (x, y, z) interleaved as `[x0, y0, z0, x1, ..., z7]`, in three
-    /// blocks: eight points as a caller's `[Point3]` holds them.
-    fn interleave3(self, g: [Self::V; 3]) -> [F8; 3];
-
     /// Runs `f` compiled for this instruction set: a closure passed to another thread (a
     /// rayon task) does not inherit the target features of the function that made it.
     fn vectorize<R>(self, f: impl FnOnce() -> R) -> R;
-}
-
-/// [`Isa::interleave3`] one lane at a time.
-#[inline(always)]
-fn interleave_lanes(g: [F8; 3]) -> [F8; 3] {
-    let mut out = [F8::ZERO; 3];
-    for i in 0..3 * W {
-        out[i / W].0[i % W] = g[i % 3].0[i / 3];
-    }
-    out
 }
 
 /// The methods of an [`Isa`] on [`F8`] arrays that are plain code on every CPU.
@@ -197,11 +183,6 @@ macro_rules! f8_plain {
     () => {
         type V = F8;
         type M = M8;
-
-        #[inline(always)]
-        fn interleave3(self, g: [F8; 3]) -> [F8; 3] {
-            interleave_lanes(g)
-        }
 
         #[inline(always)]
         fn splat(self, x: f64) -> F8 {
@@ -296,7 +277,7 @@ pub(crate) use x86::{Avx2, Avx512};
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
-    use super::{Baseline, F8, Isa, M8, W, in_bounds, interleave_lanes, shortest};
+    use super::{Baseline, F8, Isa, M8, W, in_bounds, shortest};
     use std::arch::x86_64::*;
     use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
@@ -424,26 +405,6 @@ mod x86 {
             }
             // SAFETY: see the comment on this impl.
             unsafe { run(f) }
-        }
-
-        /// Six shuffles: x and y into each output's places, then z.
-        #[inline(always)]
-        fn interleave3(self, g: [Z8; 3]) -> [F8; 3] {
-            // SAFETY: see the comment on this impl.
-            let out: [__m512d; 3] = unsafe {
-                let (x, y, z) = (g[0].0, g[1].0, g[2].0);
-                // Indices 0-7 name lanes of the first operand, 8-15 of the second; the
-                // lists below run from lane 7 down to lane 0.
-                let t0 = _mm512_permutex2var_pd(x, _mm512_set_epi64(10, 2, 1, 9, 1, 0, 8, 0), y);
-                let t1 = _mm512_permutex2var_pd(x, _mm512_set_epi64(5, 0, 12, 4, 0, 11, 3, 0), y);
-                let t2 = _mm512_permutex2var_pd(x, _mm512_set_epi64(0, 15, 7, 0, 14, 6, 0, 13), y);
-                [
-                    _mm512_permutex2var_pd(t0, _mm512_set_epi64(7, 6, 9, 4, 3, 8, 1, 0), z),
-                    _mm512_permutex2var_pd(t1, _mm512_set_epi64(7, 12, 5, 4, 11, 2, 1, 10), z),
-                    _mm512_permutex2var_pd(t2, _mm512_set_epi64(15, 6, 5, 14, 3, 2, 13, 0), z),
-                ]
-            };
-            bytemuck::cast(out)
         }
 
         /// The 14-bit estimate and two Newton steps, y <- y (3/2 - x y^2 / 2): the relative

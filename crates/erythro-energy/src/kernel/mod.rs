@@ -18,11 +18,12 @@
 //!   pieces and the local-area energy.
 //! - Pass 2 (strips, then faces): the neighbours' normals, the bending and stretching energy
 //!   of the sides, W_f, and the gradient each strip point or face corner receives.
-//! - Pass 3 (vertices): each vertex adds the gradients of its strip points and corners.
+//! - Pass 3 (vertices, `vertex`): each vertex adds the gradients of its strip points and
+//!   corners, in scalar loops sorted by the number of them.
 //!
-//! Layout, for speed (`docs/model.md`, "Implementation"): strips, faces and vertices are
-//! processed in blocks of [`W`] = 8 lanes, structure of arrays within a block, with
-//! zero-geometry ghosts padding the last block. The passes are written once against [`lanes::Isa`] and compiled
+//! Layout, for speed (`docs/model.md`, "Implementation"): strips and faces are processed
+//! in blocks of [`W`] = 8 lanes, structure of arrays within a block, with zero-geometry
+//! ghosts padding the last block. The passes are written once against [`lanes::Isa`] and compiled
 //! per instruction set: AVX-512 or AVX2 with FMA where the CPU has them, portable code
 //! otherwise (`lanes`); the variants agree to round-off (tested in `tests/isa.rs`).
 //!
@@ -39,8 +40,10 @@ use std::ops::{Add, Mul, Sub};
 
 mod lanes;
 mod strips;
+mod vertex;
 
 use strips::{K, P, StripBlock, StripTmp};
+use vertex::{CHUNK, VertexSums};
 
 /// A hinge with n1.n2 at or below `-1 + FOLD_TOLERANCE` is folded (Status::FoldedHinge).
 ///
@@ -85,11 +88,9 @@ pub(crate) struct Prepared {
     half_inv_a0: Vec<F8>,
     /// 0 for a face, +inf for a ghost: lifts ghosts out of the degenerate-face test.
     ghost: Vec<F8>,
-    /// Per vertex block, its slots: the strip points and face corners at its eight
-    /// vertices, as offsets into the flat corner gradients; padding names the zero block.
-    slots: Vec<[u32; W]>,
-    /// Slots of vertex block `j`: `slots[slot_start[j]..slot_start[j + 1]]`.
-    slot_start: Vec<u32>,
+    /// Per vertex, its slots (the strip points and face corners at it, as offsets into the
+    /// flat corner gradients), for pass 3.
+    vertex: VertexSums,
     /// The mesh edges `[a, b]` (a < b) in topology order, and the faces on their sides.
     edges: Vec<[u32; 2]>,
     edge_faces: Vec<[u32; 2]>,
@@ -197,11 +198,8 @@ impl Prepared {
             half_inv_a0[b].0[l] = 0.5 / reference.face_areas()[mf];
         }
 
-        // Flat corner gradients: the strip blocks (3 P rows), the face blocks (9 rows), a
-        // zero block. Vertex blocks: eight consecutive vertices, as many slots as the
-        // largest number of strips and faces around one of them.
+        // Flat corner gradients: the strip blocks (3 P rows), then the face blocks (9 rows).
         let corner_base = nsb * 3 * P;
-        let zero = ((corner_base + nfb * 9) * W) as u32;
         let mut around: Vec<Vec<u32>> = vec![Vec::new(); nv];
         for (s, st) in strip_list.iter().enumerate() {
             for (j, &v) in st.q.iter().enumerate() {
@@ -214,21 +212,7 @@ impl Prepared {
                 around[vk as usize].push(o as u32);
             }
         }
-        let mut slots = Vec::new();
-        let mut slot_start = vec![0u32];
-        for block in around.chunks(W) {
-            let depth = block.iter().map(Vec::len).max().unwrap_or(0);
-            for s in 0..depth {
-                let mut row = [zero; W];
-                for (l, a) in block.iter().enumerate() {
-                    if let Some(&c) = a.get(s) {
-                        row[l] = c;
-                    }
-                }
-                slots.push(row);
-            }
-            slot_start.push(slots.len() as u32);
-        }
+        let vertex = VertexSums::new(&around, (corner_base + nfb * 9) * W);
 
         let mut hinge_of_edge = vec![u32::MAX; topo.edges().len()];
         for (h, &e) in topo.hinge_edges().iter().enumerate() {
@@ -247,8 +231,7 @@ impl Prepared {
             a0,
             ghost,
             half_inv_a0,
-            slots,
-            slot_start,
+            vertex,
             edges: topo.edges().to_vec(),
             edge_faces: topo.edge_faces().to_vec(),
             hinge_of_edge,
@@ -269,17 +252,13 @@ impl Prepared {
         self.strips.len()
     }
 
-    /// F8 rows of the flat normals and of the flat corner gradients (with the zero block).
+    /// F8 rows of the flat normals and of the flat corner gradients.
     fn normal_rows(&self) -> usize {
         self.n_strip_blocks() * 3 * K + self.n_face_blocks() * 3
     }
 
     fn corner_rows(&self) -> usize {
-        self.n_strip_blocks() * 3 * P + self.n_face_blocks() * 9 + 3
-    }
-
-    fn n_vertex_blocks(&self) -> usize {
-        self.slot_start.len() - 1
+        self.n_strip_blocks() * 3 * P + self.n_face_blocks() * 9
     }
 }
 
@@ -887,65 +866,6 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
     acc.finish(isa)
 }
 
-/// Pass 3 over the vertex blocks from `vb0` on: each vertex's sum of its corner gradients,
-/// written to (or added to) `out`, the flat gradient of those vertices. Returns `false`
-/// when an entry of `out` is not finite.
-#[inline(always)]
-fn vertex_pass<I: Isa>(
-    isa: I,
-    prep: &Prepared,
-    all_corners: &[f64],
-    vb0: usize,
-    out: &mut [f64],
-    mode: GradMode,
-) -> bool {
-    let cs = rows(all_corners);
-    let zero = isa.splat(0.0);
-    let mut probe = zero;
-    let mut tail_probe = 0.0;
-    for (j, chunk) in out.chunks_mut(3 * W).enumerate() {
-        let vb = vb0 + j;
-        let range = prep.slot_start[vb] as usize..prep.slot_start[vb + 1] as usize;
-        // Two sums, over the even and the odd slots, for two chains of additions.
-        let (mut g, mut h) = ([zero; 3], [zero; 3]);
-        let mut pairs = prep.slots[range].chunks_exact(2);
-        for pair in &mut pairs {
-            g = add3(g, isa.gather3(cs, &pair[0]));
-            h = add3(h, isa.gather3(cs, &pair[1]));
-        }
-        if let [last] = pairs.remainder() {
-            g = add3(g, isa.gather3(cs, last));
-        }
-        let g = add3(g, h);
-        let points = isa.interleave3(g);
-        // x * 0 is 0 for a finite x and NaN otherwise.
-        if let Ok(o) = <&mut [f64; 3 * W]>::try_from(&mut *chunk) {
-            // A whole block: 24 coordinates in three unaligned vector stores.
-            for (dst, &p) in o.chunks_exact_mut(W).zip(&points) {
-                let dst: &mut [f64; W] = dst.try_into().expect("eight coordinates");
-                let mut v = isa.load(p);
-                if mode == GradMode::Accumulate {
-                    v += isa.load(F8(*dst));
-                }
-                *dst = isa.store(v).0;
-                probe = isa.fma(v, zero, probe);
-            }
-        } else {
-            // The last, partial block.
-            let flat: &[f64] = bytemuck::cast_slice(&points);
-            for (o, p) in chunk.iter_mut().zip(flat) {
-                *o = if mode == GradMode::Overwrite {
-                    *p
-                } else {
-                    *o + p
-                };
-                tail_probe += *o * 0.0;
-            }
-        }
-    }
-    isa.store(probe).sum() + tail_probe == 0.0
-}
-
 /// Whether [`evaluate`] overwrites the caller's gradient buffer or adds to it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum GradMode {
@@ -1164,7 +1084,7 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
     let (st, ft) = (&ws.strip_tmp[..], &ws.tmp[..]);
     let with_grad = grad.is_some();
     // Without a gradient the passes write no corner gradients (the slices go unused).
-    let (sc, fc) = ws.corners[..prep.corner_rows() - 3].split_at_mut(nsb * 3 * P);
+    let (sc, fc) = ws.corners.split_at_mut(nsb * 3 * P);
     let sc: &mut [[V3; P]] = bytemuck::cast_slice_mut(sc);
     let fc: &mut [[V3; 3]] = bytemuck::cast_slice_mut(fc);
     let strips = &prep.strips[..];
@@ -1228,19 +1148,21 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
     if let Some((grad, mode)) = grad {
         let all_corners: &[f64] = bytemuck::cast_slice(&ws.corners);
         let out: &mut [f64] = bytemuck::cast_slice_mut(grad);
+        let vs = &prep.vertex;
         gradient_finite = if parallel {
-            let cv = task_blocks(prep.n_vertex_blocks());
-            out.par_chunks_mut(3 * W * cv)
+            out.par_chunks_mut(3 * CHUNK)
                 .enumerate()
                 .map(|(c, out)| {
                     isa.vectorize(
                         #[inline(always)]
-                        || vertex_pass(isa, prep, all_corners, c * cv, out, mode),
+                        || vs.sum(c, all_corners, out, mode),
                     )
                 })
                 .reduce(|| true, |a, b| a && b)
         } else {
-            vertex_pass(isa, prep, all_corners, 0, out, mode)
+            out.chunks_mut(3 * CHUNK)
+                .enumerate()
+                .fold(true, |ok, (c, out)| vs.sum(c, all_corners, out, mode) & ok)
         };
     }
 

@@ -123,3 +123,16 @@ pub fn open_cap(mesh: &TriMesh) -> TriMesh {
     let options = erythro_mesh::MeshOptions::default().with_allow_open(true);
     TriMesh::with_options(positions, faces, &options).unwrap()
 }
+
+/// The largest |g_i| (J/m).
+pub fn max_norm(g: &[Vector3<f64>]) -> f64 {
+    g.iter().map(|v| v.norm()).fold(0.0, f64::max)
+}
+
+/// The largest |a_i - b_i| (J/m).
+pub fn max_diff(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max)
+}
