@@ -164,7 +164,11 @@ pub(crate) trait Isa: Copy + Send + Sync {
     /// `a` where `m` holds, `b` elsewhere.
     fn select(self, m: Self::M, a: Self::V, b: Self::V) -> Self::V;
 
-    /// `rows[d][idx[l]]` for each row d and lane l. Panics when an index is out of bounds.
+    /// `rows[d][idx[l]]` for each row d and lane l. The portable build panics when an index
+    /// is out of bounds; the vector builds clamp indices to the last element of the shortest
+    /// row (one vector minimum instead of a test and a branch per call: the kernel's indices
+    /// are always in bounds, and the clamp keeps the reads inside the rows regardless).
+    /// Panics when a row is empty.
     fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [Self::V; 3];
 
     /// 1/sqrt(x) for x > 0, to within a few ulp; unspecified for x <= 0 (callers select).
@@ -255,13 +259,13 @@ impl Isa for Baseline {
     }
 }
 
-/// `true` when every index is below `min(n, i32::MAX)`: the hardware gathers take signed
-/// 32-bit offsets.
+/// The largest index a hardware gather may read from rows of the shortest length `n`:
+/// `min(n, 2^31) - 1` (the gathers take signed 32-bit offsets). Panics when `n` is 0.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn in_bounds(idx: &[u32; W], n: usize) -> bool {
-    let lim = n.min(i32::MAX as usize) as u32;
-    idx.iter().fold(true, |ok, &i| ok & (i < lim))
+fn last_index(n: usize) -> i32 {
+    assert!(n > 0, "gather from an empty row");
+    (n.min(i32::MAX as usize) - 1) as i32
 }
 
 /// The length of the shortest of three rows.
@@ -277,7 +281,7 @@ pub(crate) use x86::{Avx2, Avx512};
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
-    use super::{Baseline, F8, Isa, M8, W, in_bounds, shortest};
+    use super::{Baseline, F8, Isa, M8, W, last_index, shortest};
     use std::arch::x86_64::*;
     use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
@@ -388,10 +392,11 @@ mod x86 {
 
         #[inline(always)]
         fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [Z8; 3] {
-            assert!(in_bounds(idx, shortest(rows)), "gather index out of bounds");
-            let offsets: __m256i = bytemuck::cast(*idx);
-            // SAFETY: see the comment on this impl; every offset is in bounds of every row
-            // and below 2^31 (checked above), so each lane reads an element of its row.
+            let last = last_index(shortest(rows));
+            // SAFETY: see the comment on this impl. The unsigned minimum clamps every offset
+            // to `last`, so each lane reads an element of its row.
+            let offsets =
+                unsafe { _mm256_min_epu32(bytemuck::cast(*idx), _mm256_set1_epi32(last)) };
             let row = |d: usize| Z8(unsafe { _mm512_i32gather_pd::<8>(offsets, rows[d].as_ptr()) });
             [row(0), row(1), row(2)]
         }
@@ -459,10 +464,14 @@ mod x86 {
 
         #[inline(always)]
         fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [F8; 3] {
-            assert!(in_bounds(idx, shortest(rows)), "gather index out of bounds");
+            let last = last_index(shortest(rows));
             let [lo, hi]: [__m128i; 2] = bytemuck::cast(*idx);
-            // SAFETY: `self` proves AVX2; every offset is in bounds of every row and below
-            // 2^31 (checked above), so each lane reads an element of its row.
+            // SAFETY: `self` proves AVX2 (and so SSE4.1). The unsigned minimum clamps every
+            // offset to `last`, so each lane below reads an element of its row.
+            let (lo, hi) = unsafe {
+                let last = _mm_set1_epi32(last);
+                (_mm_min_epu32(lo, last), _mm_min_epu32(hi, last))
+            };
             let row = |d: usize| -> F8 {
                 let base = rows[d].as_ptr();
                 let v: [__m256d; 2] = unsafe {
