@@ -161,8 +161,6 @@ pub(crate) trait Isa: Copy + Send + Sync {
     fn min(self, a: Self::V, b: Self::V) -> Self::V;
     /// `a > b` (false where either is NaN).
     fn gt(self, a: Self::V, b: Self::V) -> Self::M;
-    /// `a` where `m` holds, `b` elsewhere.
-    fn select(self, m: Self::M, a: Self::V, b: Self::V) -> Self::V;
 
     /// `rows[d][idx[l]]` for each row d and lane l. The portable build panics when an index
     /// is out of bounds; the vector builds clamp indices to the last element of the shortest
@@ -171,8 +169,9 @@ pub(crate) trait Isa: Copy + Send + Sync {
     /// Panics when a row is empty.
     fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [Self::V; 3];
 
-    /// 1/sqrt(x) for x > 0, to within a few ulp; unspecified for x <= 0 (callers select).
-    fn rsqrt(self, x: Self::V) -> Self::V;
+    /// 1/sqrt(x) to within a few ulp where `m` holds, and 0 elsewhere; `m` must imply
+    /// x > 0.
+    fn rsqrt_where(self, m: Self::M, x: Self::V) -> Self::V;
 
     /// 1/x for finite x > 0, to within a few ulp.
     fn recip(self, x: Self::V) -> Self::V;
@@ -217,11 +216,6 @@ macro_rules! f8_plain {
         fn gt(self, a: F8, b: F8) -> M8 {
             a.gt(b)
         }
-
-        #[inline(always)]
-        fn select(self, m: M8, a: F8, b: F8) -> F8 {
-            m.select(a, b)
-        }
     };
 }
 
@@ -244,8 +238,8 @@ impl Isa for Baseline {
     }
 
     #[inline(always)]
-    fn rsqrt(self, x: F8) -> F8 {
-        F8(per_lane!(|l| 1.0 / x.0[l].sqrt()))
+    fn rsqrt_where(self, m: M8, x: F8) -> F8 {
+        m.select(F8(per_lane!(|l| 1.0 / x.0[l].sqrt())), F8::ZERO)
     }
 
     #[inline(always)]
@@ -385,12 +379,6 @@ mod x86 {
         }
 
         #[inline(always)]
-        fn select(self, m: __mmask8, a: Z8, b: Z8) -> Z8 {
-            // SAFETY: see the comment on this impl.
-            Z8(unsafe { _mm512_mask_blend_pd(m, b.0, a.0) })
-        }
-
-        #[inline(always)]
         fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [Z8; 3] {
             let last = last_index(shortest(rows));
             // SAFETY: see the comment on this impl. The unsigned minimum clamps every offset
@@ -413,18 +401,19 @@ mod x86 {
         }
 
         /// The 14-bit estimate and two Newton steps, y <- y (3/2 - x y^2 / 2): the relative
-        /// error goes 2^-14 -> 2^-27 -> 2^-53.
+        /// error goes 2^-14 -> 2^-27 -> 2^-53. The last multiplication is zero-masked, so
+        /// the selection costs no instruction of its own.
         #[inline(always)]
-        fn rsqrt(self, x: Z8) -> Z8 {
+        fn rsqrt_where(self, m: __mmask8, x: Z8) -> Z8 {
             // SAFETY: see the comment on this impl.
-            let mut y = Z8(unsafe { _mm512_rsqrt14_pd(x.0) });
-            let h = x * self.splat(0.5);
-            let c = self.splat(1.5);
-            for _ in 0..2 {
-                // SAFETY: see the comment on this impl.
-                y = y * Z8(unsafe { _mm512_fnmadd_pd((h * y).0, y.0, c.0) });
+            unsafe {
+                let y = _mm512_rsqrt14_pd(x.0);
+                let h = _mm512_mul_pd(x.0, _mm512_set1_pd(0.5));
+                let c = _mm512_set1_pd(1.5);
+                let y = _mm512_mul_pd(y, _mm512_fnmadd_pd(_mm512_mul_pd(h, y), y, c));
+                let t = _mm512_fnmadd_pd(_mm512_mul_pd(h, y), y, c);
+                Z8(_mm512_maskz_mul_pd(m, y, t))
             }
-            y
         }
 
         /// The 14-bit estimate and two Newton steps, y <- y (2 - x y): e -> e^2 per step.
@@ -486,8 +475,8 @@ mod x86 {
         }
 
         #[inline(always)]
-        fn rsqrt(self, x: F8) -> F8 {
-            Baseline.rsqrt(x)
+        fn rsqrt_where(self, m: M8, x: F8) -> F8 {
+            Baseline.rsqrt_where(m, x)
         }
 
         #[inline(always)]

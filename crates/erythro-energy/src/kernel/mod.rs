@@ -401,8 +401,7 @@ impl<I: Isa> FaceAcc<I> {
     ) -> (I::V, I::V) {
         let isa = self.isa;
         let threshold = isa.splat(DEGENERATE_SIN2) * side2[0] * side2[1];
-        let zero = isa.splat(0.0);
-        let inv = isa.select(isa.gt(len2, threshold), isa.rsqrt(len2), zero);
+        let inv = isa.rsqrt_where(isa.gt(len2, threshold), len2);
         // A lane at or below zero is a degenerate face (ghosts are lifted to +inf); NaN
         // coordinates are not degenerate (they surface as Status::NonFinite), and a NaN
         // margin leaves the minimum alone.
@@ -433,8 +432,7 @@ impl<I: Isa> FaceAcc<I> {
 /// 1/sqrt(x) for x > 0, and 0 otherwise (a side of zero length, a ghost's).
 #[inline(always)]
 fn inv_sqrt_or_zero<I: Isa>(isa: I, x: I::V) -> I::V {
-    let zero = isa.splat(0.0);
-    isa.select(isa.gt(x, zero), isa.rsqrt(x), zero)
+    isa.rsqrt_where(isa.gt(x, isa.splat(0.0)), x)
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -634,15 +632,18 @@ fn face_w<I: Isa>(
 ) -> ([I::V; 3], I::V) {
     let zero = isa.splat(0.0);
     let mut w = [zero; 3];
-    if t.area_terms {
-        w = scale3(n, area);
-    }
-    if t.bending {
-        // dc/dN_1 = (n_2 - c n_1) / |N_1|, summed over the sides:
-        // sum(dE/dc n_other) - n sum(dE/dc c).
-        let v = sub3(sum_n, scale3(n, sum_c));
-        for d in 0..3 {
-            w[d] = isa.fma(v[d], inv_n, w[d]);
+    if t.area_terms || t.bending {
+        // dc/dN_1 = (n_2 - c n_1) / |N_1|, summed over the sides: W = n (area - sum(dE/dc c)
+        // / |N|) + sum(dE/dc n_other) / |N|.
+        let mut a = if t.area_terms { area } else { zero };
+        if t.bending {
+            a = isa.fma(-sum_c, inv_n, a);
+        }
+        w = scale3(n, a);
+        if t.bending {
+            for d in 0..3 {
+                w[d] = isa.fma(sum_n[d], inv_n, w[d]);
+            }
         }
     }
     let mut dz = zero;

@@ -570,9 +570,9 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                 if sides {
                     h[i + 1] = scale3(c[i + 1], s_chain[i + 1]);
                     for d in 0..3 {
-                        let sd = s_long[i] * (c[i][d] + c[i + 1][d]);
-                        h[i][d] += sd;
-                        h[i + 1][d] += sd;
+                        let long = c[i][d] + c[i + 1][d];
+                        h[i][d] = isa.fma(s_long[i], long, h[i][d]);
+                        h[i + 1][d] = isa.fma(s_long[i], long, h[i + 1][d]);
                     }
                 }
                 // W times sigma: the gradients below go through the unsigned cross
