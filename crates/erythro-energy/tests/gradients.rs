@@ -387,7 +387,7 @@ fn model_and_terms_are_send_and_sync() {
     check::<Workspace>();
 }
 
-/// More vertices than one chunk of the vertex pass (2,048): the serial path walks the
+/// Many chunks of the vertex pass (256 vertices each): the serial path walks the
 /// chunks in turn, the parallel one hands them to tasks; both must give the same gradient,
 /// written or added to what the buffer held.
 #[test]

@@ -8,14 +8,18 @@
 //! to the deepest vertex of the block, took 0.4 us longer at 774 nodes (`docs/model.md`,
 //! "Implementation").
 //!
-//! The vertices are cut into chunks of [`CHUNK`] consecutive vertices, so that the parallel
-//! path can hand each chunk's slice of the output to a task.
+//! The vertices are cut into chunks of [`CHUNK`] consecutive vertices, classes within a
+//! chunk: each chunk's class loops read a nearby part of the corner gradients (on large
+//! meshes they no longer fit the cache), and the parallel path hands each chunk's slice of
+//! the output to a task. 64, 128, 256, 512 and 2,048 vertices per chunk measured the same
+//! at 774 nodes to within noise (10.85-11.0 us best); 256 was 1 % faster than 2,048 at
+//! 40,962 nodes.
 
 use super::GradMode;
 use super::lanes::W;
 
 /// Vertices per chunk.
-pub(crate) const CHUNK: usize = 2048;
+pub(crate) const CHUNK: usize = 256;
 
 /// The largest number of slots with a loop of its own; vertices with more go through one
 /// loop of variable length.
