@@ -46,7 +46,7 @@ fn evaluate(model: &Model, x: &[Point3<f64>]) -> Outcome {
 
 #[test]
 fn vector_and_baseline_passes_agree() {
-    // 777 nodes: 1550 faces, so the last face and vertex blocks hold ghosts; and an open cap,
+    // 777 nodes: 1550 faces, so the last strip and face blocks hold ghosts; and an open cap,
     // whose boundary edges have one face each.
     for mesh in [uniform_sphere(777, R).unwrap(), open_cap(&icosphere(2, R))] {
         agree_on(&mesh);
