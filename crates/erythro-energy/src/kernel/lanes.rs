@@ -165,8 +165,8 @@ pub(crate) trait Isa: Copy + Send + Sync {
     /// `rows[d][idx[l]]` for each row d and lane l. The portable build panics when an index
     /// is out of bounds; the vector builds clamp indices to the last element of the shortest
     /// row (one vector minimum instead of a test and a branch per call: the kernel's indices
-    /// are always in bounds, and the clamp keeps the reads inside the rows regardless).
-    /// Panics when a row is empty.
+    /// are always in bounds, and the clamp keeps the reads inside the rows regardless), and
+    /// check the indices only in debug builds. Panics when a row is empty.
     fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [Self::V; 3];
 
     /// 1/sqrt(x) to within a few ulp where `m` holds, and 0 elsewhere; `m` must imply
@@ -381,6 +381,10 @@ mod x86 {
         #[inline(always)]
         fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [Z8; 3] {
             let last = last_index(shortest(rows));
+            debug_assert!(
+                idx.iter()
+                    .all(|&i| i as i32 <= last && i <= i32::MAX as u32)
+            );
             // SAFETY: see the comment on this impl. The unsigned minimum clamps every offset
             // to `last`, so each lane reads an element of its row.
             let offsets =
@@ -454,6 +458,10 @@ mod x86 {
         #[inline(always)]
         fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [F8; 3] {
             let last = last_index(shortest(rows));
+            debug_assert!(
+                idx.iter()
+                    .all(|&i| i as i32 <= last && i <= i32::MAX as u32)
+            );
             let [lo, hi]: [__m128i; 2] = bytemuck::cast(*idx);
             // SAFETY: `self` proves AVX2 (and so SSE4.1). The unsigned minimum clamps every
             // offset to `last`, so each lane below reads an element of its row.
