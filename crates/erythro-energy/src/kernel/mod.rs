@@ -493,8 +493,7 @@ struct SideConsts<V> {
     k_s: V,
     neg_k_b: V,
     half_k_b: V,
-    half_k_s: V,
-    quarter_k_b: V,
+    half: V,
     one: V,
     two: V,
     fold: V,
@@ -509,8 +508,7 @@ impl<V> SideConsts<V> {
             k_s: isa.splat(gc.k_s),
             neg_k_b: isa.splat(-gc.k_b),
             half_k_b: isa.splat(0.5 * gc.k_b),
-            half_k_s: isa.splat(0.5 * gc.k_s),
-            quarter_k_b: isa.splat(0.25 * gc.k_b),
+            half: isa.splat(0.5),
             one: isa.splat(1.0),
             two: isa.splat(2.0),
             fold: isa.splat(FOLD_TOLERANCE),
@@ -518,6 +516,26 @@ impl<V> SideConsts<V> {
             de_dv6: isa.splat(gc.de_dv6),
         }
     }
+}
+
+/// The bending of a side with n1.n2 = `c` and length `len` (m), `interior` 1 on a hinge and
+/// 0 on the boundary: f = (1 - c)/(1 + c) and dE/dc = -K_B L / (1 + c)^2 (J), both times
+/// `interior`, with 1 + c clamped at [`FOLD_TOLERANCE`]. Lowers `min_c` to c.
+#[inline(always)]
+fn hinge<I: Isa>(
+    isa: I,
+    k: &SideConsts<I::V>,
+    c: I::V,
+    len: I::V,
+    interior: I::V,
+    min_c: &mut I::V,
+) -> (I::V, I::V) {
+    *min_c = isa.min(c, *min_c);
+    let inv_cp = isa.recip(isa.max(k.one + c, k.fold));
+    // (1 - c)/(1 + c) = 2/(1 + c) - 1; d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2.
+    let masked = inv_cp * interior;
+    let f = isa.fma(k.two, masked, -interior);
+    (f, k.neg_k_b * len * inv_cp * masked)
 }
 
 /// One face side whose other face is in another lane (or none: a boundary side): its share
@@ -548,17 +566,11 @@ fn outer_side<I: Isa, const GRAD: bool>(
     if bending {
         let m = isa.gather3(ns, nb);
         let c = dot3(isa, n, m);
-        let inv_cp = isa.recip(isa.max(k.one + c, k.fold));
-        // (1 - c)/(1 + c) = 2/(1 + c) - 1, zero off the hinges.
-        let hinge = inv_cp * interior;
-        let f = isa.fma(k.two, hinge, -interior);
-        acc.bend = isa.fma(len, f, acc.bend);
         // A boundary side names its own face (c = 1), a ghost has c = 0: neither is ever
         // folded, so the minimum needs no mask.
-        acc.min_c = isa.min(c, acc.min_c);
+        let (f, dedc) = hinge(isa, k, c, len, interior, &mut acc.min_c);
+        acc.bend = isa.fma(len, f, acc.bend);
         dedl = isa.fma(k.half_k_b, f, dedl);
-        // d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2
-        let dedc = k.neg_k_b * len * inv_cp * hinge;
         if GRAD {
             for d in 0..3 {
                 sum_n[d] = isa.fma(dedc, m[d], sum_n[d]);

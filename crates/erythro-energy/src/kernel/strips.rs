@@ -14,7 +14,7 @@
 use super::lanes::{F8, Isa, W};
 use super::{
     FaceAcc, FaceSums, GradCoeffs, OuterSide, SideAcc, SideConsts, SideSums, V3, across, add3,
-    cross3, dot3, face_w, inv_sqrt_or_zero, load3, outer_side, scale3, store3, sub3,
+    cross3, dot3, face_w, hinge, inv_sqrt_or_zero, load3, outer_side, scale3, store3, sub3,
 };
 use crate::reference::ReferenceState;
 use erythro_mesh::{NO_FACE, TriMesh};
@@ -379,44 +379,6 @@ fn cross_add<I: Isa>(isa: I, a: [I::V; 3], b: [I::V; 3], acc: [I::V; 3]) -> [I::
     ]
 }
 
-/// [`outer_side`] on a closed surface with every term on: the side is half of a hinge,
-/// so share = 1/2 and interior = 1 are constants. Adds (L - L0)^2 to `stretch2`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn closed_side<I: Isa, const GRAD: bool>(
-    isa: I,
-    k: &SideConsts<I::V>,
-    n: [I::V; 3],
-    len: I::V,
-    inv_len: I::V,
-    l0: I::V,
-    ns: [&[f64]; 3],
-    nb: &[u32; W],
-    stretch2: &mut I::V,
-    acc: &mut SideAcc<I::V>,
-    sum_n: &mut [I::V; 3],
-    sum_c: &mut I::V,
-) -> I::V {
-    let dl = len - l0;
-    *stretch2 = isa.fma(dl, dl, *stretch2);
-    let m = isa.gather3(ns, nb);
-    let c = dot3(isa, n, m);
-    let inv_cp = isa.recip(isa.max(k.one + c, k.fold));
-    let f = isa.fma(k.two, inv_cp, -k.one);
-    acc.bend = isa.fma(len, f, acc.bend);
-    acc.min_c = isa.min(c, acc.min_c);
-    // share (dE/dL) = (K_S dl + K_B f / 2) / 2
-    let dedl = isa.fma(k.quarter_k_b, f, k.half_k_s * dl);
-    let dedc = k.neg_k_b * len * inv_cp * inv_cp;
-    if GRAD {
-        for d in 0..3 {
-            sum_n[d] = isa.fma(dedc, m[d], sum_n[d]);
-        }
-        *sum_c = isa.fma(dedc, c, *sum_c);
-    }
-    dedl * inv_len
-}
-
 /// Strip pass 2: the sides' stretching and bending and, with `GRAD`, the gradient of each
 /// strip point into `points`.
 ///
@@ -437,8 +399,6 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
     let k = SideConsts::new(isa, gc);
     let mut acc = SideAcc::start(isa);
     let mut inner_bend = zero;
-    // With ALL, the sum of (L - L0)^2 over the outer sides, each an edge's half.
-    let mut closed_stretch = zero;
     let terms = gc.terms(ALL);
     let (sides, bending, volume) = (terms.sides, terms.bending, terms.volume);
     let ns = super::rows(all_normals);
@@ -459,41 +419,30 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
         n[0] = load3(isa, &normals[j][0]);
         // A macro, not a closure (see the chain of pass 1).
         macro_rules! outer {
-            ($i:expr, $len:expr, $inv:expr, $l0:expr, $share:expr, $interior:expr, $nb:expr) => {
-                if ALL {
-                    closed_side::<I, GRAD>(
-                        isa,
-                        &k,
-                        n[$i],
-                        isa.load($len),
-                        isa.load($inv),
-                        isa.load($l0),
-                        ns,
-                        $nb,
-                        &mut closed_stretch,
-                        &mut acc,
-                        &mut sum_n[$i],
-                        &mut sum_c[$i],
-                    )
+            ($i:expr, $len:expr, $inv:expr, $l0:expr, $share:expr, $interior:expr, $nb:expr) => {{
+                // With ALL every outer side is half of a hinge: constant share and mask.
+                let (share, interior) = if ALL {
+                    (k.half, k.one)
                 } else {
-                    outer_side::<I, GRAD>(
-                        isa,
-                        &k,
-                        bending,
-                        n[$i],
-                        isa.load($len),
-                        isa.load($inv),
-                        isa.load($l0),
-                        isa.load($share),
-                        isa.load($interior),
-                        ns,
-                        $nb,
-                        &mut acc,
-                        &mut sum_n[$i],
-                        &mut sum_c[$i],
-                    )
-                }
-            };
+                    (isa.load($share), isa.load($interior))
+                };
+                outer_side::<I, GRAD>(
+                    isa,
+                    &k,
+                    bending,
+                    n[$i],
+                    isa.load($len),
+                    isa.load($inv),
+                    isa.load($l0),
+                    share,
+                    interior,
+                    ns,
+                    $nb,
+                    &mut acc,
+                    &mut sum_n[$i],
+                    &mut sum_c[$i],
+                )
+            }};
         }
         if sides {
             s_chain[0] = outer!(
@@ -536,12 +485,9 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                     let mut dedl = k.k_s * dl;
                     if bending {
                         let c = dot3(isa, n[i], n[jc]);
-                        let inv_cp = isa.recip(isa.max(k.one + c, k.fold));
-                        let f = isa.fma(k.two, inv_cp, -k.one);
+                        let (f, dedc) = hinge(isa, &k, c, len, k.one, &mut acc.min_c);
                         inner_bend = isa.fma(len, f, inner_bend);
-                        acc.min_c = isa.min(c, acc.min_c);
                         dedl = isa.fma(k.half_k_b, f, dedl);
-                        let dedc = k.neg_k_b * len * inv_cp * inv_cp;
                         if GRAD {
                             for d in 0..3 {
                                 sum_n[i][d] = isa.fma(dedc, n[jc][d], sum_n[i][d]);
@@ -618,7 +564,6 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
     }
     // Each inner hinge counts as the two face sides the per-face sums expect.
     acc.bend += isa.splat(2.0) * inner_bend;
-    acc.stretch = isa.fma(isa.splat(0.5), closed_stretch, acc.stretch);
     acc.finish(isa)
 }
 
