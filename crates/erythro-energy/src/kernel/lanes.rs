@@ -381,10 +381,7 @@ mod x86 {
         #[inline(always)]
         fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [Z8; 3] {
             let last = last_index(shortest(rows));
-            debug_assert!(
-                idx.iter()
-                    .all(|&i| i as i32 <= last && i <= i32::MAX as u32)
-            );
+            debug_assert!(idx.iter().all(|&i| i64::from(i) <= i64::from(last)));
             // SAFETY: see the comment on this impl. The unsigned minimum clamps every offset
             // to `last`, so each lane reads an element of its row.
             let offsets =
@@ -458,10 +455,7 @@ mod x86 {
         #[inline(always)]
         fn gather3(self, rows: [&[f64]; 3], idx: &[u32; W]) -> [F8; 3] {
             let last = last_index(shortest(rows));
-            debug_assert!(
-                idx.iter()
-                    .all(|&i| i as i32 <= last && i <= i32::MAX as u32)
-            );
+            debug_assert!(idx.iter().all(|&i| i64::from(i) <= i64::from(last)));
             let [lo, hi]: [__m128i; 2] = bytemuck::cast(*idx);
             // SAFETY: `self` proves AVX2 (and so SSE4.1). The unsigned minimum clamps every
             // offset to `last`, so each lane below reads an element of its row.

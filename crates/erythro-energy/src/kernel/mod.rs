@@ -111,6 +111,12 @@ fn face_order(mesh: &TriMesh) -> Vec<u32> {
     order
 }
 
+/// Where row `row` of lane `i % W` of block `i / W` starts in a flat array of blocks of
+/// `rows` F8 rows each, the first block at row `base`.
+fn lane_offset(base: usize, rows: usize, i: usize, row: usize) -> u32 {
+    ((base + (i / W) * rows + row) * W + i % W) as u32
+}
+
 /// The face across edge `e` from face `f`, or `NO_FACE` on a boundary edge.
 pub(super) fn across(mesh: &TriMesh, e: usize, f: u32) -> u32 {
     let [f1, f2] = mesh.topology().edge_faces()[e];
@@ -158,10 +164,10 @@ impl Prepared {
         let mut nrm_of_face = vec![0u32; nf];
         for (s, st) in strip_list.iter().enumerate() {
             for (i, &f) in st.faces.iter().enumerate() {
-                nrm_of_face[f as usize] = (((s / W) * 3 * K + 3 * i) * W + s % W) as u32;
+                nrm_of_face[f as usize] = lane_offset(0, 3 * K, s, 3 * i);
             }
         }
-        let face_nrm = |slot: usize| ((nrm_base + (slot / W) * 3) * W + slot % W) as u32;
+        let face_nrm = |slot: usize| lane_offset(nrm_base, 3, slot, 0);
         for (slot, &f) in left.iter().enumerate() {
             nrm_of_face[f as usize] = face_nrm(slot);
         }
@@ -203,13 +209,12 @@ impl Prepared {
         let mut around: Vec<Vec<u32>> = vec![Vec::new(); nv];
         for (s, st) in strip_list.iter().enumerate() {
             for (j, &v) in st.q.iter().enumerate() {
-                around[v as usize].push((((s / W) * 3 * P + 3 * j) * W + s % W) as u32);
+                around[v as usize].push(lane_offset(0, 3 * P, s, 3 * j));
             }
         }
         for (slot, &mf) in left.iter().enumerate() {
             for (k, &vk) in mesh.faces()[mf as usize].iter().enumerate() {
-                let o = (corner_base + (slot / W) * 9 + 3 * k) * W + slot % W;
-                around[vk as usize].push(o as u32);
+                around[vk as usize].push(lane_offset(corner_base, 9, slot, 3 * k));
             }
         }
         let vertex = VertexSums::new(&around, (corner_base + nfb * 9) * W);
@@ -299,7 +304,7 @@ pub struct Workspace {
     strip_tmp: Vec<StripTmp>,
     tmp: Vec<FaceTmp>,
     /// The gradient (J/m) each strip point (3 P rows per strip block) and each face corner
-    /// (9 rows per face block) receives; then one block of zeros.
+    /// (9 rows per face block) receives.
     corners: Vec<F8>,
     area: f64,
     volume: f64,

@@ -108,23 +108,18 @@ impl VertexSums {
             "erythro-energy: corner gradients too short"
         );
         assert_eq!(out.len(), 3 * ch.len, "erythro-energy: output chunk size");
-        let entries = |n: usize| &self.list[ch.class[n].0 as usize..ch.class[n].1 as usize];
         match mode {
-            GradMode::Overwrite => self.classes::<false>(&entries, c, out),
-            GradMode::Accumulate => self.classes::<true>(&entries, c, out),
+            GradMode::Overwrite => self.classes::<false>(ch, c, out),
+            GradMode::Accumulate => self.classes::<true>(ch, c, out),
         }
         all_finite(out)
     }
 
     #[inline(always)]
     #[allow(unsafe_code)]
-    fn classes<'a, const ACC: bool>(
-        &self,
-        entries: &impl Fn(usize) -> &'a [u32],
-        c: &[f64],
-        out: &mut [f64],
-    ) {
+    fn classes<const ACC: bool>(&self, ch: &Chunk, c: &[f64], out: &mut [f64]) {
         const _: () = assert!(MAX_CLASS == 8, "one `fixed` call per class");
+        let entries = |n: usize| &self.list[ch.class[n].0 as usize..ch.class[n].1 as usize];
         // SAFETY: `new` checked o + 2 W < limit for every offset, and `sum` checked
         // c.len() >= limit; every vertex index is below its chunk's length (`new` numbers
         // them so), and `sum` checked out.len() = 3 len.
