@@ -120,41 +120,18 @@ impl Model {
             Parallelism::Auto => prep.n_vertices >= PARALLEL_THRESHOLD,
         };
         // Each term runs the kernel with only its own modulus on.
-        let off = Moduli {
-            k_s: 0.0,
-            k_b: 0.0,
-            k_area: 0.0,
-            k_local: 0.0,
-            k_v: 0.0,
-            ..moduli
-        };
         let core = |m: Moduli| TermCore {
             prep: prep.clone(),
             moduli: m,
             parallel,
         };
         let m = moduli;
-        let stretching = (m.k_s > 0.0).then(|| Stretching {
-            core: core(Moduli { k_s: m.k_s, ..off }),
-        });
-        let bending = (m.k_b > 0.0).then(|| Bending {
-            core: core(Moduli { k_b: m.k_b, ..off }),
-        });
-        let global_area = (m.k_area > 0.0).then(|| GlobalArea {
-            core: core(Moduli {
-                k_area: m.k_area,
-                ..off
-            }),
-        });
-        let local_area = (m.k_local > 0.0).then(|| LocalArea {
-            core: core(Moduli {
-                k_local: m.k_local,
-                ..off
-            }),
-        });
-        let volume = (m.k_v > 0.0).then(|| Volume {
-            core: core(Moduli { k_v: m.k_v, ..off }),
-        });
+        let [s, b, a, l, v] = m.each_term_alone();
+        let stretching = (m.k_s > 0.0).then(|| Stretching { core: core(s) });
+        let bending = (m.k_b > 0.0).then(|| Bending { core: core(b) });
+        let global_area = (m.k_area > 0.0).then(|| GlobalArea { core: core(a) });
+        let local_area = (m.k_local > 0.0).then(|| LocalArea { core: core(l) });
+        let volume = (m.k_v > 0.0).then(|| Volume { core: core(v) });
         Self {
             prep,
             moduli,

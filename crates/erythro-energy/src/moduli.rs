@@ -36,6 +36,41 @@ impl Moduli {
         }
     }
 
+    /// Each term's moduli alone, in the order E_S, E_B, E_A, E_a, E_V: these moduli with
+    /// every other term's modulus 0 (V0 kept).
+    pub fn each_term_alone(&self) -> [Moduli; 5] {
+        let off = Self {
+            k_s: 0.0,
+            k_b: 0.0,
+            k_area: 0.0,
+            k_local: 0.0,
+            k_v: 0.0,
+            ..*self
+        };
+        [
+            Self {
+                k_s: self.k_s,
+                ..off
+            },
+            Self {
+                k_b: self.k_b,
+                ..off
+            },
+            Self {
+                k_area: self.k_area,
+                ..off
+            },
+            Self {
+                k_local: self.k_local,
+                ..off
+            },
+            Self {
+                k_v: self.k_v,
+                ..off
+            },
+        ]
+    }
+
     /// Checks that every modulus is finite and non-negative and that V0 is finite and
     /// positive when the volume term is on.
     pub fn validate(&self) -> Result<(), EnergyError> {
@@ -63,6 +98,19 @@ impl Moduli {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_term_alone_keeps_one_modulus_and_v0() {
+        let p = Moduli::paper();
+        let alone = p.each_term_alone();
+        let k = |m: &Moduli| [m.k_s, m.k_b, m.k_area, m.k_local, m.k_v];
+        for (i, m) in alone.iter().enumerate() {
+            assert_eq!(m.v0, p.v0);
+            for (j, (&a, &b)) in k(m).iter().zip(&k(&p)).enumerate() {
+                assert_eq!(a, if i == j { b } else { 0.0 }, "term {i}, modulus {j}");
+            }
+        }
+    }
 
     #[test]
     fn paper_moduli_are_valid_and_bad_ones_are_named() {

@@ -56,25 +56,14 @@ fn vector_and_baseline_passes_agree() {
 fn agree_on(mesh: &erythro_mesh::TriMesh) {
     let x = perturbed(mesh, 0.03 * R, 7);
     let paper = Moduli::paper();
-    let alone = |f: fn(&mut Moduli)| {
-        let mut m = Moduli {
-            k_s: 0.0,
-            k_b: 0.0,
-            k_area: 0.0,
-            k_local: 0.0,
-            k_v: 0.0,
-            ..paper
-        };
-        f(&mut m);
-        m
-    };
+    let [s, b, a, l, v] = paper.each_term_alone();
     let cases = [
         ("all", paper),
-        ("E_S", alone(|m| m.k_s = Moduli::paper().k_s)),
-        ("E_B", alone(|m| m.k_b = Moduli::paper().k_b)),
-        ("E_A", alone(|m| m.k_area = Moduli::paper().k_area)),
-        ("E_a", alone(|m| m.k_local = Moduli::paper().k_local)),
-        ("E_V", alone(|m| m.k_v = Moduli::paper().k_v)),
+        ("E_S", s),
+        ("E_B", b),
+        ("E_A", a),
+        ("E_a", l),
+        ("E_V", v),
     ];
     for (name, moduli) in cases {
         for par in [Parallelism::Serial, Parallelism::Parallel] {

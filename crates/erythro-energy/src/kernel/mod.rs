@@ -39,6 +39,7 @@ use rayon::prelude::*;
 use std::ops::{Add, Mul, Sub};
 
 mod lanes;
+mod snakes;
 mod strips;
 mod vertex;
 
@@ -153,10 +154,18 @@ impl OuterSide {
 
 impl Prepared {
     pub fn new(mesh: &TriMesh, reference: ReferenceState) -> Self {
+        Self::with_layout(mesh, reference, snakes::layout(mesh))
+    }
+
+    /// The model of `mesh` with its strips, snakes and left-over faces laid out as `layout`.
+    fn with_layout(mesh: &TriMesh, reference: ReferenceState, layout: snakes::Layout) -> Self {
         let topo = mesh.topology();
         let (nv, nf) = (mesh.n_vertices(), mesh.n_faces());
-        let order = face_order(mesh);
-        let (strip_list, left) = strips::find_strips(mesh, &order);
+        let snakes::Layout {
+            strips: strip_list,
+            links,
+            left,
+        } = layout;
         let nsb = strip_list.len().div_ceil(W);
         let nfb = left.len().div_ceil(W);
         // Flat normals: the strip blocks (3 K rows of eight), then the face blocks (3 rows).
@@ -171,7 +180,8 @@ impl Prepared {
         for (slot, &f) in left.iter().enumerate() {
             nrm_of_face[f as usize] = face_nrm(slot);
         }
-        let strip_blocks = strips::strip_blocks(mesh, &reference, &strip_list, &nrm_of_face);
+        let strip_blocks =
+            strips::strip_blocks(mesh, &reference, &strip_list, &links, &nrm_of_face);
         let mut corners = vec![[[0u32; W]; 3]; nfb];
         let mut nb = vec![[[0u32; W]; 3]; nfb];
         let mut l0 = vec![[F8::ZERO; 3]; nfb];
@@ -208,7 +218,9 @@ impl Prepared {
         let corner_base = nsb * 3 * P;
         let mut around: Vec<Vec<u32>> = vec![Vec::new(); nv];
         for (s, st) in strip_list.iter().enumerate() {
-            for (j, &v) in st.q.iter().enumerate() {
+            // A piece whose snake goes on hands its last two points to the next piece.
+            let n = if links[s / W].to_next { K } else { P };
+            for (j, &v) in st.q[..n].iter().enumerate() {
                 around[v as usize].push(lane_offset(0, 3 * P, s, 3 * j));
             }
         }
@@ -1008,6 +1020,12 @@ fn task_blocks(n: usize) -> usize {
     n.div_ceil(rayon::current_num_threads().max(2)).max(1)
 }
 
+/// Strip blocks per rayon task for `n` strip blocks: whole pages, so that no task starts
+/// inside a snake.
+fn task_pages(n: usize) -> usize {
+    task_blocks(n).next_multiple_of(snakes::PAGE)
+}
+
 #[inline(always)]
 fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
     let Args {
@@ -1030,7 +1048,7 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         let (st, ft) = (&mut ws.strip_tmp, &mut ws.tmp);
         let strips = &prep.strips[..];
         if parallel {
-            let cs = task_blocks(nsb);
+            let cs = task_pages(nsb);
             let cf = task_blocks(nfb);
             let s = sn
                 .par_chunks_mut(cs)
@@ -1107,7 +1125,7 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
     let fc: &mut [[V3; 3]] = bytemuck::cast_slice_mut(fc);
     let strips = &prep.strips[..];
     let ss = if parallel {
-        let cs = task_blocks(nsb);
+        let cs = task_pages(nsb);
         let cf = task_blocks(nfb);
         let s = sc
             .par_chunks_mut(cs)

@@ -12,6 +12,7 @@
 //! rotation) and -1 otherwise: the same N_f = (b - a) x (c - a) as the per-face passes.
 
 use super::lanes::{F8, Isa, W};
+use super::snakes::Link;
 use super::{
     FaceAcc, FaceSums, GradCoeffs, OuterSide, SideAcc, SideConsts, SideSums, V3, across, add3,
     cross3, dot3, face_w, hinge, inv_sqrt_or_zero, load3, outer_side, scale3, store3, sub3,
@@ -132,36 +133,28 @@ fn grow(
     false
 }
 
-/// Strips of K faces covering as many faces as a greedy search finds, in the order of
-/// `order` (the kernel's face order), and the faces left over.
-pub(crate) fn find_strips(mesh: &TriMesh, order: &[u32]) -> (Vec<Strip>, Vec<u32>) {
+/// Per face and side (v0,v1), (v1,v2), (v2,v0): the face across, or `NO_FACE`.
+pub(crate) fn adjacency(mesh: &TriMesh) -> Vec<[u32; 3]> {
     let topo = mesh.topology();
-    let faces = mesh.faces();
-    let adj: Vec<[u32; 3]> = (0..faces.len())
+    (0..mesh.n_faces())
         .map(|f| topo.face_edges()[f].map(|e| across(mesh, e as usize, f as u32)))
-        .collect();
-    let mut used = vec![false; faces.len()];
-    let mut strips = Vec::new();
-    for &f in order {
-        if used[f as usize] {
-            continue;
-        }
-        let mut path = [f; K];
-        let mut q = [0u32; P];
-        if grow(faces, &adj, &used, &mut path, 1, &mut q) {
-            points(faces, &path, &mut q);
-            for &g in &path {
-                used[g as usize] = true;
-            }
-            strips.push(Strip { q, faces: path });
-        }
-    }
-    let left = order
-        .iter()
-        .copied()
-        .filter(|&f| !used[f as usize])
-        .collect();
-    (strips, left)
+        .collect()
+}
+
+/// A strip of K faces through face `f` and faces not yet `used`, grown greedily from `f`
+/// (`adj` from [`adjacency`]).
+pub(crate) fn grow_strip(
+    faces: &[[u32; 3]],
+    adj: &[[u32; 3]],
+    used: &[bool],
+    f: u32,
+) -> Option<Strip> {
+    let mut path = [f; K];
+    let mut q = [0u32; P];
+    grow(faces, adj, used, &mut path, 1, &mut q).then(|| {
+        points(faces, &path, &mut q);
+        Strip { q, faces: path }
+    })
 }
 
 /// The model's data for one block of eight strips (ghost lanes: every point vertex 0,
@@ -191,6 +184,8 @@ pub(crate) struct StripBlock {
     pub a0: [F8; K],
     pub half_inv_a0: [F8; K],
     pub ghost: [F8; K],
+    /// How the block joins the blocks before and after it (`snakes`).
+    pub link: Link,
 }
 
 /// Builds the strip blocks; `nrm_of_face` gives the flat offset of each face's normal.
@@ -199,6 +194,7 @@ pub(crate) fn strip_blocks(
     mesh: &TriMesh,
     reference: &ReferenceState,
     strips: &[Strip],
+    links: &[Link],
     nrm_of_face: &[u32],
 ) -> Vec<StripBlock> {
     let topo = mesh.topology();
@@ -228,8 +224,12 @@ pub(crate) fn strip_blocks(
         a0: [F8::ZERO; K],
         half_inv_a0: [F8::ZERO; K],
         ghost: [F8::splat(f64::INFINITY); K],
+        link: Link::default(),
     };
     let mut blocks = vec![ghost_block; strips.len().div_ceil(W)];
+    for (b, &link) in blocks.iter_mut().zip(links) {
+        b.link = link;
+    }
     for (s, st) in strips.iter().enumerate() {
         let (b, l) = (&mut blocks[s / W], s % W);
         let q = st.q;
@@ -303,6 +303,12 @@ pub(crate) fn strip_face_pass<I: Isa>(
     let zero = isa.splat(0.0);
     let mut acc = FaceAcc::start(isa);
     let xs = [x, &x[1.min(x.len())..], &x[2.min(x.len())..]];
+    // What a piece hands to the next piece of its snake: its last point, the z of the one
+    // before, and its last chain side with its squared length.
+    let mut carry_p = [zero; 3];
+    let mut carry_z = zero;
+    let mut carry_c = [zero; 3];
+    let mut carry_cl2 = zero;
     for ((sb, o_n), o_t) in blocks.iter().zip(normals.iter_mut()).zip(tmp.iter_mut()) {
         // In streaming order, point by point, so that few values are live at a time.
         let mut p = [[zero; 3]; P];
@@ -321,9 +327,14 @@ pub(crate) fn strip_face_pass<I: Isa>(
                 o_t.chain_len[j] = isa.store(cl2[j] * inv);
             }};
         }
-        p[0] = isa.gather3(xs, &sb.pts[0]);
-        p[1] = isa.gather3(xs, &sb.pts[1]);
-        chain!(0);
+        if sb.link.from_prev {
+            // Pass 2 carries the first chain side itself: nothing of it is stored.
+            (p[0][2], p[1], c[0], cl2[0]) = (carry_z, carry_p, carry_c, carry_cl2);
+        } else {
+            p[0] = isa.gather3(xs, &sb.pts[0]);
+            p[1] = isa.gather3(xs, &sb.pts[1]);
+            chain!(0);
+        }
         unroll!(i in [0, 1, 2, 3] {
             p[i + 2] = isa.gather3(xs, &sb.pts[i + 2]);
             chain!(i + 1);
@@ -353,6 +364,7 @@ pub(crate) fn strip_face_pass<I: Isa>(
             o_t.nz[i] = isa.store(nz);
             o_t.zsum[i] = isa.store(sigma * zsum);
         });
+        (carry_z, carry_p, carry_c, carry_cl2) = (p[K][2], p[K + 1], c[K], cl2[K]);
     }
     acc.finish()
 }
@@ -402,8 +414,19 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
     let terms = gc.terms(ALL);
     let (sides, bending, volume) = (terms.sides, terms.bending, terms.volume);
     let ns = super::rows(all_normals);
+    // What a piece hands to the next piece of its snake (`snakes`): the gradient h and the
+    // vector of the chain side between them, the bending sums that side gives the next
+    // piece's first face, the gradient of the point they share so far, and the volume's
+    // dz at the next one.
+    let mut carry_h = [zero; 3];
+    let mut carry_c = [zero; 3];
+    let mut carry_sum_n = [zero; 3];
+    let mut carry_sum_c = zero;
+    let mut carry_g = [zero; 3];
+    let mut carry_dz = zero;
     for j in 0..tmp.len() {
         let (sb, t) = (&blocks[j], &tmp[j]);
+        let link = sb.link;
         // Face by face, in streaming order, so that few values are live at a time: face i
         // is complete once the hinge to face i + 1 is done, and point i once face i is.
         let mut n = [[zero; 3]; K];
@@ -444,21 +467,58 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                 )
             }};
         }
-        if sides {
-            s_chain[0] = outer!(
-                0,
-                t.chain_len[0],
-                t.chain_inv[0],
-                sb.chain_l0[0],
-                sb.end_share[0],
-                sb.end_interior[0],
-                &sb.end_nb[0]
-            );
+        // The hinge between face i and the face with normal $nb (the next face of the
+        // strip, or the first of the next piece), whole: both faces are in the lane.
+        macro_rules! inner {
+            ($i:expr, $jc:expr, $nb:expr, $sum_n:expr, $sum_c:expr) => {{
+                let (i, jc) = ($i, $jc);
+                let len = isa.load(t.chain_len[jc]);
+                let dl = len - isa.load(sb.chain_l0[jc]);
+                acc.stretch = isa.fma(dl, dl, acc.stretch);
+                let mut dedl = k.k_s * dl;
+                if bending {
+                    let nb = $nb;
+                    let c = dot3(isa, n[i], nb);
+                    let (f, dedc) = hinge(isa, &k, c, len, k.one, &mut acc.min_c);
+                    inner_bend = isa.fma(len, f, inner_bend);
+                    dedl = isa.fma(k.half_k_b, f, dedl);
+                    if GRAD {
+                        for d in 0..3 {
+                            sum_n[i][d] = isa.fma(dedc, nb[d], sum_n[i][d]);
+                            $sum_n[d] = isa.fma(dedc, n[i][d], $sum_n[d]);
+                        }
+                        let dc = dedc * c;
+                        sum_c[i] += dc;
+                        $sum_c += dc;
+                    }
+                }
+                dedl * isa.load(t.chain_inv[jc])
+            }};
         }
-        if GRAD {
-            c[0] = load3(isa, &t.c[0]);
+        if link.from_prev {
+            // The previous piece did the chain side Q_0 Q_1 (its last).
+            sum_n[0] = carry_sum_n;
+            sum_c[0] = carry_sum_c;
+            if GRAD {
+                (c[0], h[0]) = (carry_c, carry_h);
+            }
+        } else {
             if sides {
-                h[0] = scale3(c[0], s_chain[0]);
+                s_chain[0] = outer!(
+                    0,
+                    t.chain_len[0],
+                    t.chain_inv[0],
+                    sb.chain_l0[0],
+                    sb.end_share[0],
+                    sb.end_interior[0],
+                    &sb.end_nb[0]
+                );
+            }
+            if GRAD {
+                c[0] = load3(isa, &t.c[0]);
+                if sides {
+                    h[0] = scale3(c[0], s_chain[0]);
+                }
             }
         }
         unroll!(i in [0, 1, 2, 3] {
@@ -474,42 +534,34 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                 );
             }
             if i + 1 < K {
-                // The inner hinge to face i + 1: both faces are in the lane, the whole
-                // edge is done here.
-                let jc = i + 1;
-                n[jc] = load3(isa, &normals[j][jc]);
+                n[i + 1] = load3(isa, &normals[j][i + 1]);
                 if sides {
-                    let len = isa.load(t.chain_len[jc]);
-                    let dl = len - isa.load(sb.chain_l0[jc]);
-                    acc.stretch = isa.fma(dl, dl, acc.stretch);
-                    let mut dedl = k.k_s * dl;
-                    if bending {
-                        let c = dot3(isa, n[i], n[jc]);
-                        let (f, dedc) = hinge(isa, &k, c, len, k.one, &mut acc.min_c);
-                        inner_bend = isa.fma(len, f, inner_bend);
-                        dedl = isa.fma(k.half_k_b, f, dedl);
-                        if GRAD {
-                            for d in 0..3 {
-                                sum_n[i][d] = isa.fma(dedc, n[jc][d], sum_n[i][d]);
-                                sum_n[jc][d] = isa.fma(dedc, n[i][d], sum_n[jc][d]);
-                            }
-                            let dc = dedc * c;
-                            sum_c[i] += dc;
-                            sum_c[jc] += dc;
-                        }
-                    }
-                    s_chain[jc] = dedl * isa.load(t.chain_inv[jc]);
+                    let (mut sn, mut sc) = (sum_n[i + 1], sum_c[i + 1]);
+                    s_chain[i + 1] = inner!(i, i + 1, n[i + 1], sn, sc);
+                    (sum_n[i + 1], sum_c[i + 1]) = (sn, sc);
                 }
             } else if sides {
-                s_chain[K] = outer!(
-                    K - 1,
-                    t.chain_len[K],
-                    t.chain_inv[K],
-                    sb.chain_l0[K],
-                    sb.end_share[1],
-                    sb.end_interior[1],
-                    &sb.end_nb[1]
-                );
+                if link.to_next {
+                    carry_sum_n = [zero; 3];
+                    carry_sum_c = zero;
+                    s_chain[K] = inner!(
+                        K - 1,
+                        K,
+                        load3(isa, &normals[j + 1][0]),
+                        carry_sum_n,
+                        carry_sum_c
+                    );
+                } else {
+                    s_chain[K] = outer!(
+                        K - 1,
+                        t.chain_len[K],
+                        t.chain_inv[K],
+                        sb.chain_l0[K],
+                        sb.end_share[1],
+                        sb.end_interior[1],
+                        &sb.end_nb[1]
+                    );
+                }
             }
             if GRAD {
                 c[i + 1] = load3(isa, &t.c[i + 1]);
@@ -541,25 +593,39 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                 h[i + 1] = cross_add(isa, w, c[i], h[i + 1]);
                 // Point i is complete.
                 let mut g = if i == 0 {
-                    [-h[0][0], -h[0][1], -h[0][2]]
+                    if link.from_prev {
+                        sub3(carry_g, h[0])
+                    } else {
+                        [-h[0][0], -h[0][1], -h[0][2]]
+                    }
                 } else {
                     sub3(h[i - 1], h[i])
                 };
                 if volume {
                     g[2] += point_dz(&dz, i);
+                    if i == 1 && link.from_prev {
+                        g[2] += carry_dz;
+                    }
                 }
                 points[j][i] = store3(isa, g);
             }
         });
         if GRAD {
-            let mut g = sub3(h[K - 1], h[K]);
-            let mut last = h[K];
+            let mut g = h[K - 1];
+            let mut dz_last = zero;
             if volume {
                 g[2] += point_dz(&dz, K);
-                last[2] += point_dz(&dz, K + 1);
+                dz_last = point_dz(&dz, K + 1);
             }
-            points[j][K] = store3(isa, g);
-            points[j][K + 1] = store3(isa, last);
+            if link.to_next {
+                // Points K and K + 1 are the next piece's points 0 and 1.
+                (carry_g, carry_dz, carry_h, carry_c) = (g, dz_last, h[K], c[K]);
+            } else {
+                let mut last = h[K];
+                last[2] += dz_last;
+                points[j][K] = store3(isa, sub3(g, h[K]));
+                points[j][K + 1] = store3(isa, last);
+            }
         }
     }
     // Each inner hinge counts as the two face sides the per-face sums expect.
@@ -577,8 +643,7 @@ mod tests {
     /// Every face in exactly one strip or among the leftovers, every strip a strip of
     /// distinct points; returns the share of faces in strips.
     fn check_cover(mesh: &TriMesh) -> f64 {
-        let order = super::super::face_order(mesh);
-        let (strips, left) = find_strips(mesh, &order);
+        let super::super::snakes::Layout { strips, left, .. } = super::super::snakes::layout(mesh);
         let mut seen = vec![0u32; mesh.n_faces()];
         for st in &strips {
             for (i, &f) in st.faces.iter().enumerate() {
