@@ -12,7 +12,7 @@
 
 use super::face_order;
 use super::lanes::W;
-use super::strips::{K, P, Strip, adjacency, grow_strip};
+use super::strips::{K, P, Strip, adjacency, grow_strip, side_of};
 use erythro_mesh::{NO_FACE, TriMesh};
 use std::collections::VecDeque;
 
@@ -52,11 +52,7 @@ struct Zigzag<'a> {
 impl Zigzag<'_> {
     /// The face across side {u, v} of face `f` and its third point.
     fn step(&self, f: u32, u: u32, v: u32) -> Option<(u32, u32)> {
-        let fv = self.faces[f as usize];
-        let k = (0..3).find(|&k| {
-            let (a, b) = (fv[k], fv[(k + 1) % 3]);
-            (a == u && b == v) || (a == v && b == u)
-        })?;
+        let k = side_of(self.faces[f as usize], u, v)?;
         let g = self.adj[f as usize][k];
         if g == NO_FACE {
             return None;

@@ -133,6 +133,14 @@ fn grow(
     false
 }
 
+/// Which side k of a face with vertices `fv`, (v_k, v_k+1), is {u, v}.
+pub(crate) fn side_of(fv: [u32; 3], u: u32, v: u32) -> Option<usize> {
+    (0..3).find(|&k| {
+        let (a, b) = (fv[k], fv[(k + 1) % 3]);
+        (a == u && b == v) || (a == v && b == u)
+    })
+}
+
 /// Per face and side (v0,v1), (v1,v2), (v2,v0): the face across, or `NO_FACE`.
 pub(crate) fn adjacency(mesh: &TriMesh) -> Vec<[u32; 3]> {
     let topo = mesh.topology();
@@ -200,13 +208,7 @@ pub(crate) fn strip_blocks(
     let topo = mesh.topology();
     let faces = mesh.faces();
     let edge_of = |f: u32, u: u32, v: u32| -> usize {
-        let fv = faces[f as usize];
-        let k = (0..3)
-            .find(|&k| {
-                let (a, b) = (fv[k], fv[(k + 1) % 3]);
-                (a == u && b == v) || (a == v && b == u)
-            })
-            .expect("the side belongs to the face");
+        let k = side_of(faces[f as usize], u, v).expect("the side belongs to the face");
         topo.face_edges()[f as usize][k] as usize
     };
     let outer = |f: u32, u: u32, v: u32| OuterSide::new(mesh, nrm_of_face, f, edge_of(f, u, v));
@@ -536,9 +538,7 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
             if i + 1 < K {
                 n[i + 1] = load3(isa, &normals[j][i + 1]);
                 if sides {
-                    let (mut sn, mut sc) = (sum_n[i + 1], sum_c[i + 1]);
-                    s_chain[i + 1] = inner!(i, i + 1, n[i + 1], sn, sc);
-                    (sum_n[i + 1], sum_c[i + 1]) = (sn, sc);
+                    s_chain[i + 1] = inner!(i, i + 1, n[i + 1], sum_n[i + 1], sum_c[i + 1]);
                 }
             } else if sides {
                 if link.to_next {
