@@ -483,6 +483,8 @@ impl SideSums {
 #[derive(Clone, Copy)]
 struct SideAcc<V> {
     stretch: V,
+    /// Sum of (L - L0)^2 (m^2) over sides that count half (`outer_side`'s `halved`).
+    halves: V,
     bend: V,
     min_c: V,
 }
@@ -492,6 +494,7 @@ impl<V: Copy> SideAcc<V> {
     fn start<I: Isa<V = V>>(isa: I) -> Self {
         Self {
             stretch: isa.splat(0.0),
+            halves: isa.splat(0.0),
             bend: isa.splat(0.0),
             min_c: isa.splat(f64::INFINITY),
         }
@@ -500,7 +503,7 @@ impl<V: Copy> SideAcc<V> {
     #[inline(always)]
     fn finish<I: Isa<V = V>>(self, isa: I) -> SideSums {
         SideSums {
-            stretch: isa.store(self.stretch),
+            stretch: isa.store(isa.fma(isa.splat(0.5), self.halves, self.stretch)),
             bend: isa.store(self.bend),
             min_c: isa.store(self.min_c),
         }
@@ -510,8 +513,10 @@ impl<V: Copy> SideAcc<V> {
 /// The constants of pass 2, splatted.
 struct SideConsts<V> {
     k_s: V,
+    half_k_s: V,
     neg_k_b: V,
     half_k_b: V,
+    quarter_k_b: V,
     half: V,
     one: V,
     two: V,
@@ -525,8 +530,10 @@ impl<V> SideConsts<V> {
     fn new<I: Isa<V = V>>(isa: I, gc: &GradCoeffs) -> Self {
         Self {
             k_s: isa.splat(gc.k_s),
+            half_k_s: isa.splat(0.5 * gc.k_s),
             neg_k_b: isa.splat(-gc.k_b),
             half_k_b: isa.splat(0.5 * gc.k_b),
+            quarter_k_b: isa.splat(0.25 * gc.k_b),
             half: isa.splat(0.5),
             one: isa.splat(1.0),
             two: isa.splat(2.0),
@@ -538,8 +545,9 @@ impl<V> SideConsts<V> {
 }
 
 /// The bending of a side with n1.n2 = `c` and length `len` (m), `interior` 1 on a hinge and
-/// 0 on the boundary: f = (1 - c)/(1 + c) and dE/dc = -K_B L / (1 + c)^2 (J), both times
-/// `interior`, with 1 + c clamped at [`FOLD_TOLERANCE`]. Lowers `min_c` to c.
+/// 0 on the boundary: f = (1 - c)/(1 + c) and u = L / (1 + c)^2 (m), both times `interior`,
+/// with 1 + c clamped at [`FOLD_TOLERANCE`]. dE/dc = -K_B u: the factor -K_B is applied once
+/// per face, in [`face_w`], instead of once per side. Lowers `min_c` to c.
 #[inline(always)]
 fn hinge<I: Isa>(
     isa: I,
@@ -554,13 +562,17 @@ fn hinge<I: Isa>(
     // (1 - c)/(1 + c) = 2/(1 + c) - 1; d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2.
     let masked = inv_cp * interior;
     let f = isa.fma(k.two, masked, -interior);
-    (f, k.neg_k_b * len * inv_cp * masked)
+    (f, len * inv_cp * masked)
 }
 
 /// One face side whose other face is in another lane (or none: a boundary side): its share
 /// of the edge's stretching and, with `bending`, half the hinge's bending with the other
-/// face's normal gathered through `nb`. Adds dE/dc n_other and dE/dc c to `sum_n` and
-/// `sum_c` (with `GRAD`) and returns s = share (dE/dL) / L.
+/// face's normal gathered through `nb`. Adds u n_other and u c to `sum_n` and `sum_c` (with
+/// `GRAD`; u from [`hinge`]) and returns s = share (dE/dL) / L.
+///
+/// `halved`: every side of the pass is half of an interior edge (`share` 1/2, `interior` 1,
+/// both constants). The half is then folded into the constants and the stretching goes to
+/// `acc.halves`, two multiplications fewer per side.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn outer_side<I: Isa, const GRAD: bool>(
@@ -573,6 +585,7 @@ fn outer_side<I: Isa, const GRAD: bool>(
     l0: I::V,
     share: I::V,
     interior: I::V,
+    halved: bool,
     ns: [&[f64]; 3],
     nb: &[u32; W],
     acc: &mut SideAcc<I::V>,
@@ -580,8 +593,14 @@ fn outer_side<I: Isa, const GRAD: bool>(
     sum_c: &mut I::V,
 ) -> I::V {
     let dl = len - l0;
-    acc.stretch = isa.fma(share * dl, dl, acc.stretch);
-    let mut dedl = k.k_s * dl;
+    // With `halved`, dedl below is share dE/dL.
+    let (mut dedl, half_k_b) = if halved {
+        acc.halves = isa.fma(dl, dl, acc.halves);
+        (k.half_k_s * dl, k.quarter_k_b)
+    } else {
+        acc.stretch = isa.fma(share * dl, dl, acc.stretch);
+        (k.k_s * dl, k.half_k_b)
+    };
     if bending {
         let m = isa.gather3(ns, nb);
         let c = dot3(isa, n, m);
@@ -589,7 +608,7 @@ fn outer_side<I: Isa, const GRAD: bool>(
         // folded, so the minimum needs no mask.
         let (f, dedc) = hinge(isa, k, c, len, interior, &mut acc.min_c);
         acc.bend = isa.fma(len, f, acc.bend);
-        dedl = isa.fma(k.half_k_b, f, dedl);
+        dedl = isa.fma(half_k_b, f, dedl);
         if GRAD {
             for d in 0..3 {
                 sum_n[d] = isa.fma(dedc, m[d], sum_n[d]);
@@ -597,7 +616,11 @@ fn outer_side<I: Isa, const GRAD: bool>(
             *sum_c = isa.fma(dedc, c, *sum_c);
         }
     }
-    dedl * inv_len * share
+    if halved {
+        dedl * inv_len
+    } else {
+        dedl * inv_len * share
+    }
 }
 
 /// What pass 2 needs besides the per-face records.
@@ -645,7 +668,8 @@ struct Terms {
 
 /// W = dE/dN of one face and the prism volume's dz (the same at its three corners), from
 /// its unit normal `n`, `area` = (dE/dA_f) / 2 (dA_f/dN_f = n / 2), the bending sums of its
-/// sides (dE/dc n_other and dE/dc c), 1/|N|, the corners' z summed and N_z. A strip face
+/// sides (u n_other and u c, u = (dE/dc) / (-K_B) from [`hinge`]), 1/|N|, the corners' z
+/// summed and N_z. A strip face
 /// passes `area`, `inv_n` and `zsum` times its sigma, for W times sigma.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -667,6 +691,8 @@ fn face_w<I: Isa>(
         // dc/dN_1 = (n_2 - c n_1) / |N_1|, summed over the sides: W = n (area - sum(dE/dc c)
         // / |N|) + sum(dE/dc n_other) / |N|.
         let mut a = if t.area_terms { area } else { zero };
+        // The sums hold u = (dE/dc) / (-K_B) (`hinge`).
+        let inv_n = k.neg_k_b * inv_n;
         if t.bending {
             a = isa.fma(-sum_c, inv_n, a);
         }
@@ -851,6 +877,7 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                     isa.load(prep.l0[b][k3]),
                     isa.load(prep.share[b][k3]),
                     isa.load(prep.interior[b][k3]),
+                    false,
                     ns,
                     &prep.nb[b][k3],
                     &mut acc,

@@ -461,6 +461,7 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                     isa.load($l0),
                     share,
                     interior,
+                    ALL,
                     ns,
                     $nb,
                     &mut acc,
