@@ -283,6 +283,20 @@ impl Prepared {
 
 /// `true` when a term that works through the face normals is on (a degenerate face is then
 /// a failure).
+/// The unit (J/m^2) of the gradients that passes 1 and 2 compute: K_S when it is positive
+/// and every other modulus over it stays far from overflowing, 1 otherwise. The moduli and
+/// the derivatives dE/dA and dE/dV that reach the gradient are divided by it, and so are
+/// the corner gradients; pass 3 multiplies their sums back. With K_S as the unit (the
+/// `ALL` case) pass 2 multiplies by K_S nowhere, and holds fewer constants in registers.
+fn gradient_unit(k: &Moduli) -> f64 {
+    let largest = k.k_b.max(k.k_area).max(k.k_local).max(k.k_v);
+    if k.k_s > 0.0 && largest / k.k_s < 1e100 {
+        k.k_s
+    } else {
+        1.0
+    }
+}
+
 fn needs_faces(k: &Moduli) -> bool {
     k.k_b > 0.0 || k.k_area > 0.0 || k.k_local > 0.0 || k.k_v > 0.0
 }
@@ -483,8 +497,6 @@ impl SideSums {
 #[derive(Clone, Copy)]
 struct SideAcc<V> {
     stretch: V,
-    /// Sum of (L - L0)^2 (m^2) over sides that count half (`outer_side`'s `halved`).
-    halves: V,
     bend: V,
     min_c: V,
 }
@@ -494,7 +506,6 @@ impl<V: Copy> SideAcc<V> {
     fn start<I: Isa<V = V>>(isa: I) -> Self {
         Self {
             stretch: isa.splat(0.0),
-            halves: isa.splat(0.0),
             bend: isa.splat(0.0),
             min_c: isa.splat(f64::INFINITY),
         }
@@ -503,23 +514,24 @@ impl<V: Copy> SideAcc<V> {
     #[inline(always)]
     fn finish<I: Isa<V = V>>(self, isa: I) -> SideSums {
         SideSums {
-            stretch: isa.store(isa.fma(isa.splat(0.5), self.halves, self.stretch)),
+            stretch: isa.store(self.stretch),
             bend: isa.store(self.bend),
             min_c: isa.store(self.min_c),
         }
     }
 }
 
-/// The constants of pass 2, splatted.
+/// The constants of pass 2, splatted; the moduli and the derivatives in the unit of
+/// [`gradient_unit`].
 struct SideConsts<V> {
     k_s: V,
-    half_k_s: V,
     neg_k_b: V,
     half_k_b: V,
     quarter_k_b: V,
     half: V,
     one: V,
     two: V,
+    four: V,
     fold: V,
     half_de_da: V,
     de_dv6: V,
@@ -530,13 +542,13 @@ impl<V> SideConsts<V> {
     fn new<I: Isa<V = V>>(isa: I, gc: &GradCoeffs) -> Self {
         Self {
             k_s: isa.splat(gc.k_s),
-            half_k_s: isa.splat(0.5 * gc.k_s),
             neg_k_b: isa.splat(-gc.k_b),
             half_k_b: isa.splat(0.5 * gc.k_b),
             quarter_k_b: isa.splat(0.25 * gc.k_b),
             half: isa.splat(0.5),
             one: isa.splat(1.0),
             two: isa.splat(2.0),
+            four: isa.splat(4.0),
             fold: isa.splat(FOLD_TOLERANCE),
             half_de_da: isa.splat(gc.half_de_da),
             de_dv6: isa.splat(gc.de_dv6),
@@ -545,9 +557,10 @@ impl<V> SideConsts<V> {
 }
 
 /// The bending of a side with n1.n2 = `c` and length `len` (m), `interior` 1 on a hinge and
-/// 0 on the boundary: f = (1 - c)/(1 + c) and u = L / (1 + c)^2 (m), both times `interior`,
-/// with 1 + c clamped at [`FOLD_TOLERANCE`]. dE/dc = -K_B u: the factor -K_B is applied once
-/// per face, in [`face_w`], instead of once per side. Lowers `min_c` to c.
+/// 0 on the boundary: f = (1 - c)/(1 + c) (2 f with `double`) and u = L / (1 + c)^2 (m),
+/// both times `interior`, with 1 + c clamped at [`FOLD_TOLERANCE`]. dE/dc = -K_B u: the
+/// factor -K_B is applied once per face, in [`face_w`], instead of once per side. Lowers
+/// `min_c` to c.
 #[inline(always)]
 fn hinge<I: Isa>(
     isa: I,
@@ -555,13 +568,18 @@ fn hinge<I: Isa>(
     c: I::V,
     len: I::V,
     interior: I::V,
+    double: bool,
     min_c: &mut I::V,
 ) -> (I::V, I::V) {
     *min_c = isa.min(c, *min_c);
     let inv_cp = isa.recip(isa.max(k.one + c, k.fold));
     // (1 - c)/(1 + c) = 2/(1 + c) - 1; d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2.
     let masked = inv_cp * interior;
-    let f = isa.fma(k.two, masked, -interior);
+    let f = if double {
+        isa.fma(k.four, masked, -(interior + interior))
+    } else {
+        isa.fma(k.two, masked, -interior)
+    };
     (f, len * inv_cp * masked)
 }
 
@@ -571,8 +589,8 @@ fn hinge<I: Isa>(
 /// `GRAD`; u from [`hinge`]) and returns s = share (dE/dL) / L.
 ///
 /// `halved`: every side of the pass is half of an interior edge (`share` 1/2, `interior` 1,
-/// both constants). The half is then folded into the constants and the stretching goes to
-/// `acc.halves`, two multiplications fewer per side.
+/// both constants) and K_S is the unit ([`gradient_unit`]): the half is then folded into
+/// the constants, two multiplications fewer per side.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn outer_side<I: Isa, const GRAD: bool>(
@@ -595,8 +613,9 @@ fn outer_side<I: Isa, const GRAD: bool>(
     let dl = len - l0;
     // With `halved`, dedl below is share dE/dL.
     let (mut dedl, half_k_b) = if halved {
-        acc.halves = isa.fma(dl, dl, acc.halves);
-        (k.half_k_s * dl, k.quarter_k_b)
+        let half_dl = k.half * dl;
+        acc.stretch = isa.fma(half_dl, dl, acc.stretch);
+        (half_dl, k.quarter_k_b)
     } else {
         acc.stretch = isa.fma(share * dl, dl, acc.stretch);
         (k.k_s * dl, k.half_k_b)
@@ -606,7 +625,7 @@ fn outer_side<I: Isa, const GRAD: bool>(
         let c = dot3(isa, n, m);
         // A boundary side names its own face (c = 1), a ghost has c = 0: neither is ever
         // folded, so the minimum needs no mask.
-        let (f, dedc) = hinge(isa, k, c, len, interior, &mut acc.min_c);
+        let (f, dedc) = hinge(isa, k, c, len, interior, false, &mut acc.min_c);
         acc.bend = isa.fma(len, f, acc.bend);
         dedl = isa.fma(half_k_b, f, dedl);
         if GRAD {
@@ -623,14 +642,15 @@ fn outer_side<I: Isa, const GRAD: bool>(
     }
 }
 
-/// What pass 2 needs besides the per-face records.
+/// What pass 2 needs besides the per-face records, in the unit of [`gradient_unit`].
 #[derive(Debug, Clone, Copy)]
 struct GradCoeffs {
+    /// K_S and K_B over the unit.
     k_s: f64,
     k_b: f64,
-    /// dE_A/dA / 2 (J/m^2).
+    /// dE_A/dA / 2 (J/m^2) over the unit.
     half_de_da: f64,
-    /// dE_V/dV / 6 (J/m^3).
+    /// dE_V/dV / 6 (J/m^3) over the unit.
     de_dv6: f64,
     area_terms: bool,
     bending: bool,
@@ -639,9 +659,9 @@ struct GradCoeffs {
 }
 
 impl GradCoeffs {
-    /// `true` when every term is on.
+    /// `true` when every term is on and K_S is the unit.
     fn all(&self) -> bool {
-        self.sides && self.bending && self.area_terms && self.volume
+        self.sides && self.bending && self.area_terms && self.volume && self.k_s == 1.0
     }
 
     /// The flags, all `true` (constants, so their branches fold away) with `all`.
@@ -1066,6 +1086,9 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         parallel,
     } = args;
     let needs_faces = needs_faces(k);
+    let scale = gradient_unit(k);
+    // Pass 1 uses K_a only for its part of the gradient, in units of `scale`.
+    let k_local = k.k_local / scale;
     let xf: &[f64] = bytemuck::cast_slice(x);
     let nsb = prep.n_strip_blocks();
     let nfb = prep.n_face_blocks();
@@ -1087,7 +1110,7 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
                     let blocks = &strips[c * cs..c * cs + tmp.len()];
                     isa.vectorize(
                         #[inline(always)]
-                        || strips::strip_face_pass(isa, blocks, k.k_local, xf, normals, tmp),
+                        || strips::strip_face_pass(isa, blocks, k_local, xf, normals, tmp),
                     )
                 })
                 .reduce(|| FaceSums::ZERO, FaceSums::merge);
@@ -1098,14 +1121,14 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
                 .map(|(c, (normals, tmp))| {
                     isa.vectorize(
                         #[inline(always)]
-                        || face_pass(isa, prep, k.k_local, xf, c * cf, normals, tmp),
+                        || face_pass(isa, prep, k_local, xf, c * cf, normals, tmp),
                     )
                 })
                 .reduce(|| FaceSums::ZERO, FaceSums::merge);
             s.merge(f)
         } else {
-            strips::strip_face_pass(isa, strips, k.k_local, xf, sn, st)
-                .merge(face_pass(isa, prep, k.k_local, xf, 0, fnm, ft))
+            strips::strip_face_pass(isa, strips, k_local, xf, sn, st)
+                .merge(face_pass(isa, prep, k_local, xf, 0, fnm, ft))
         }
     };
     let a0 = prep.reference.area();
@@ -1133,10 +1156,10 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
     }
 
     let gc = GradCoeffs {
-        k_s: k.k_s,
-        k_b: k.k_b,
-        half_de_da: 0.5 * de_da,
-        de_dv6: de_dv / 6.0,
+        k_s: k.k_s / scale,
+        k_b: k.k_b / scale,
+        half_de_da: 0.5 * de_da / scale,
+        de_dv6: de_dv / 6.0 / scale,
         area_terms: k.k_area > 0.0 || k.k_local > 0.0,
         bending: k.k_b > 0.0,
         volume: k.k_v > 0.0,
@@ -1220,14 +1243,16 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
                 .map(|(c, out)| {
                     isa.vectorize(
                         #[inline(always)]
-                        || vs.sum(c, all_corners, out, mode),
+                        || vs.sum(c, all_corners, scale, out, mode),
                     )
                 })
                 .reduce(|| true, |a, b| a && b)
         } else {
             out.chunks_mut(3 * CHUNK)
                 .enumerate()
-                .fold(true, |ok, (c, out)| vs.sum(c, all_corners, out, mode) & ok)
+                .fold(true, |ok, (c, out)| {
+                    vs.sum(c, all_corners, scale, out, mode) & ok
+                })
         };
     }
 

@@ -412,7 +412,6 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
     let zero = isa.splat(0.0);
     let k = SideConsts::new(isa, gc);
     let mut acc = SideAcc::start(isa);
-    let mut inner_bend = zero;
     let terms = gc.terms(ALL);
     let (sides, bending, volume) = (terms.sides, terms.bending, terms.volume);
     let ns = super::rows(all_normals);
@@ -478,13 +477,15 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                 let len = isa.load(t.chain_len[jc]);
                 let dl = len - isa.load(sb.chain_l0[jc]);
                 acc.stretch = isa.fma(dl, dl, acc.stretch);
-                let mut dedl = k.k_s * dl;
+                // With ALL, K_S is the unit (`gradient_unit`).
+                let mut dedl = if ALL { dl } else { k.k_s * dl };
                 if bending {
                     let nb = $nb;
                     let c = dot3(isa, n[i], nb);
-                    let (f, dedc) = hinge(isa, &k, c, len, k.one, &mut acc.min_c);
-                    inner_bend = isa.fma(len, f, inner_bend);
-                    dedl = isa.fma(k.half_k_b, f, dedl);
+                    // 2 f: the hinge counts as the two face sides the per-face sums expect.
+                    let (f2, dedc) = hinge(isa, &k, c, len, k.one, true, &mut acc.min_c);
+                    acc.bend = isa.fma(len, f2, acc.bend);
+                    dedl = isa.fma(k.quarter_k_b, f2, dedl);
                     if GRAD {
                         for d in 0..3 {
                             sum_n[i][d] = isa.fma(dedc, nb[d], sum_n[i][d]);
@@ -629,8 +630,6 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
             }
         }
     }
-    // Each inner hinge counts as the two face sides the per-face sums expect.
-    acc.bend += isa.splat(2.0) * inner_bend;
     acc.finish(isa)
 }
 

@@ -95,13 +95,20 @@ impl VertexSums {
     }
 
     /// Writes (or, with [`GradMode::Accumulate`], adds) the summed gradient of the vertices of
-    /// chunk `chunk` into `out`, their flat coordinates (3 per vertex), from the flat corner
-    /// gradients `c`. Returns `false` when an entry of `out` is not finite.
+    /// chunk `chunk`, times `scale`, into `out`, their flat coordinates (3 per vertex), from
+    /// the flat corner gradients `c`. Returns `false` when an entry of `out` is not finite.
     ///
     /// # Panics
     /// When `c` is shorter than the layout needs or `out` does not fit the chunk.
     #[inline(always)]
-    pub fn sum(&self, chunk: usize, c: &[f64], out: &mut [f64], mode: GradMode) -> bool {
+    pub fn sum(
+        &self,
+        chunk: usize,
+        c: &[f64],
+        scale: f64,
+        out: &mut [f64],
+        mode: GradMode,
+    ) -> bool {
         let ch = &self.chunks[chunk];
         assert!(
             c.len() >= self.limit,
@@ -109,31 +116,31 @@ impl VertexSums {
         );
         assert_eq!(out.len(), 3 * ch.len, "erythro-energy: output chunk size");
         match mode {
-            GradMode::Overwrite => self.classes::<false>(ch, c, out),
-            GradMode::Accumulate => self.classes::<true>(ch, c, out),
+            GradMode::Overwrite => self.classes::<false>(ch, c, scale, out),
+            GradMode::Accumulate => self.classes::<true>(ch, c, scale, out),
         }
         all_finite(out)
     }
 
     #[inline(always)]
     #[allow(unsafe_code)]
-    fn classes<const ACC: bool>(&self, ch: &Chunk, c: &[f64], out: &mut [f64]) {
+    fn classes<const ACC: bool>(&self, ch: &Chunk, c: &[f64], scale: f64, out: &mut [f64]) {
         const _: () = assert!(MAX_CLASS == 8, "one `fixed` call per class");
         let entries = |n: usize| &self.list[ch.class[n].0 as usize..ch.class[n].1 as usize];
         // SAFETY: `new` checked o + 2 W < limit for every offset, and `sum` checked
         // c.len() >= limit; every vertex index is below its chunk's length (`new` numbers
         // them so), and `sum` checked out.len() = 3 len.
         unsafe {
-            fixed::<0, ACC>(entries(0), c, out);
-            fixed::<1, ACC>(entries(1), c, out);
-            fixed::<2, ACC>(entries(2), c, out);
-            fixed::<3, ACC>(entries(3), c, out);
-            fixed::<4, ACC>(entries(4), c, out);
-            fixed::<5, ACC>(entries(5), c, out);
-            fixed::<6, ACC>(entries(6), c, out);
-            fixed::<7, ACC>(entries(7), c, out);
-            fixed::<8, ACC>(entries(8), c, out);
-            variable::<ACC>(entries(MAX_CLASS + 1), c, out);
+            fixed::<0, ACC>(entries(0), c, scale, out);
+            fixed::<1, ACC>(entries(1), c, scale, out);
+            fixed::<2, ACC>(entries(2), c, scale, out);
+            fixed::<3, ACC>(entries(3), c, scale, out);
+            fixed::<4, ACC>(entries(4), c, scale, out);
+            fixed::<5, ACC>(entries(5), c, scale, out);
+            fixed::<6, ACC>(entries(6), c, scale, out);
+            fixed::<7, ACC>(entries(7), c, scale, out);
+            fixed::<8, ACC>(entries(8), c, scale, out);
+            variable::<ACC>(entries(MAX_CLASS + 1), c, scale, out);
         }
     }
 }
@@ -155,18 +162,18 @@ fn all_finite(x: &[f64]) -> bool {
     probe.iter().flatten().sum::<f64>() + tail == 0.0
 }
 
-/// Adds (with `ACC`) or writes `s` at the vertex whose x is at `out[v]`.
+/// Adds (with `ACC`) or writes `s` times `scale` at the vertex whose x is at `out[v]`.
 ///
 /// # Safety
 /// v + 2 < out.len().
 #[inline(always)]
 #[allow(unsafe_code)]
-unsafe fn put<const ACC: bool>(out: &mut [f64], v: usize, s: [f64; 3]) {
+unsafe fn put<const ACC: bool>(out: &mut [f64], v: usize, scale: f64, s: [f64; 3]) {
     debug_assert!(v + 2 < out.len());
     for (d, s) in s.into_iter().enumerate() {
         // SAFETY: v + d <= v + 2 < out.len() (the caller's promise).
         let o = unsafe { out.get_unchecked_mut(v + d) };
-        *o = if ACC { *o + s } else { s };
+        *o = if ACC { *o + scale * s } else { scale * s };
     }
 }
 
@@ -194,7 +201,12 @@ unsafe fn slot(c: &[f64], o: usize) -> [f64; 3] {
 /// 3 v + 2 < out.len() and o + 2 W < c.len() for every entry.
 #[inline(always)]
 #[allow(unsafe_code)]
-unsafe fn fixed<const N: usize, const ACC: bool>(entries: &[u32], c: &[f64], out: &mut [f64]) {
+unsafe fn fixed<const N: usize, const ACC: bool>(
+    entries: &[u32],
+    c: &[f64],
+    scale: f64,
+    out: &mut [f64],
+) {
     for e in entries.chunks_exact(N + 1) {
         let mut s = [0.0; 3];
         for &o in &e[1..] {
@@ -203,7 +215,7 @@ unsafe fn fixed<const N: usize, const ACC: bool>(entries: &[u32], c: &[f64], out
             s = [s[0] + g[0], s[1] + g[1], s[2] + g[2]];
         }
         // SAFETY: the caller's promise.
-        unsafe { put::<ACC>(out, 3 * e[0] as usize, s) };
+        unsafe { put::<ACC>(out, 3 * e[0] as usize, scale, s) };
     }
 }
 
@@ -213,7 +225,7 @@ unsafe fn fixed<const N: usize, const ACC: bool>(entries: &[u32], c: &[f64], out
 /// As [`fixed`].
 #[inline(always)]
 #[allow(unsafe_code)]
-unsafe fn variable<const ACC: bool>(mut entries: &[u32], c: &[f64], out: &mut [f64]) {
+unsafe fn variable<const ACC: bool>(mut entries: &[u32], c: &[f64], scale: f64, out: &mut [f64]) {
     while let [v, n, rest @ ..] = entries {
         let (slots, next) = rest.split_at(*n as usize);
         let mut s = [0.0; 3];
@@ -223,7 +235,7 @@ unsafe fn variable<const ACC: bool>(mut entries: &[u32], c: &[f64], out: &mut [f
             s = [s[0] + g[0], s[1] + g[1], s[2] + g[2]];
         }
         // SAFETY: the caller's promise.
-        unsafe { put::<ACC>(out, 3 * *v as usize, s) };
+        unsafe { put::<ACC>(out, 3 * *v as usize, scale, s) };
         entries = next;
     }
 }
@@ -255,12 +267,12 @@ mod tests {
             .zip(acc.chunks_mut(3 * CHUNK))
             .enumerate()
         {
-            assert!(vs.sum(i, &c, o, GradMode::Overwrite));
-            assert!(vs.sum(i, &c, a, GradMode::Accumulate));
+            assert!(vs.sum(i, &c, 2.0, o, GradMode::Overwrite));
+            assert!(vs.sum(i, &c, 2.0, a, GradMode::Accumulate));
         }
         for (v, s) in slots.iter().enumerate() {
             for d in 0..3 {
-                let want: f64 = s.iter().map(|&o| c[o as usize + d * W]).sum();
+                let want: f64 = 2.0 * s.iter().map(|&o| c[o as usize + d * W]).sum::<f64>();
                 assert!((out[3 * v + d] - want).abs() < 1e-12, "vertex {v}");
                 assert!((acc[3 * v + d] - 1.0 - want).abs() < 1e-12, "vertex {v}");
             }
@@ -269,6 +281,6 @@ mod tests {
         let mut bad = c.clone();
         bad[slots[5][0] as usize] = f64::NAN;
         let mut o = vec![0.0; 3 * CHUNK];
-        assert!(!vs.sum(0, &bad, &mut o, GradMode::Overwrite));
+        assert!(!vs.sum(0, &bad, 1.0, &mut o, GradMode::Overwrite));
     }
 }
