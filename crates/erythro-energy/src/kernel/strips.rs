@@ -554,6 +554,10 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                         carry_sum_c
                     );
                 } else {
+                    // Nothing to hand on: the old sums die here instead of living through
+                    // the block (and the registers they would hold).
+                    carry_sum_n = [zero; 3];
+                    carry_sum_c = zero;
                     s_chain[K] = outer!(
                         K - 1,
                         t.chain_len[K],
@@ -627,6 +631,7 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                 last[2] += dz_last;
                 points[j][K] = store3(isa, sub3(g, h[K]));
                 points[j][K + 1] = store3(isa, last);
+                (carry_g, carry_dz, carry_h, carry_c) = ([zero; 3], zero, [zero; 3], [zero; 3]);
             }
         }
     }
