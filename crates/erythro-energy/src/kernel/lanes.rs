@@ -417,18 +417,17 @@ mod x86 {
             }
         }
 
-        /// The 14-bit estimate and two Newton steps, y <- y (2 - x y): e -> e^2 per step.
+        /// The 14-bit estimate y and, with e = 1 - x y, y (1 + e) (1 + e^2): two Newton
+        /// steps (e -> e^2 -> e^4) in product form, so that e^2 and y (1 + e) are computed
+        /// side by side (three operations after e in a chain of two instead of four).
         #[inline(always)]
         fn recip(self, x: Z8) -> Z8 {
             // SAFETY: see the comment on this impl.
-            let mut y = Z8(unsafe { _mm512_rcp14_pd(x.0) });
-            let one = self.splat(1.0);
-            for _ in 0..2 {
-                // SAFETY: see the comment on this impl. e = 1 - x y, y <- y + y e.
-                let e = Z8(unsafe { _mm512_fnmadd_pd(x.0, y.0, one.0) });
-                y = self.fma(y, e, y);
-            }
-            y
+            let y = Z8(unsafe { _mm512_rcp14_pd(x.0) });
+            // SAFETY: see the comment on this impl.
+            let e = Z8(unsafe { _mm512_fnmadd_pd(x.0, y.0, self.splat(1.0).0) });
+            let t = self.fma(y, e, y);
+            self.fma(t, e * e, t)
         }
     }
 
