@@ -844,7 +844,7 @@ fn side_pass_for<I: Isa>(
     args: SideArgs<'_, I>,
     corners: &mut [[V3; 3]],
 ) -> SideSums {
-    match (with_grad, args.2.all()) {
+    match (with_grad, args.2.all() && args.1.closed) {
         (true, true) => side_pass::<I, true, true>(args, corners),
         (true, false) => side_pass::<I, true, false>(args, corners),
         (false, true) => side_pass::<I, false, true>(args, corners),
@@ -866,6 +866,9 @@ type SideArgs<'a, I> = (
 
 /// Pass 2 over the face blocks from `b0` on: the sides' stretching and bending energies
 /// and, with `GRAD`, each corner's gradient from the face into `corners`.
+///
+/// `ALL`: as for [`strips::strip_side_pass`], every term is on, K_S is the unit and the
+/// surface is closed, so every side is half of a hinge.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
 fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
@@ -875,7 +878,7 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
     let zero = isa.splat(0.0);
     let k = SideConsts::new(isa, gc);
     let mut acc = SideAcc::start(isa);
-    // With ALL (every term on, the model's usual case) the flags are constants.
+    // With ALL (the model's usual case) the flags are constants.
     let terms = gc.terms(ALL);
     let ns = rows(all_normals);
     for j in 0..tmp.len() {
@@ -887,6 +890,12 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
         let mut sum_c = zero;
         if terms.sides {
             for k3 in 0..3 {
+                // With ALL every side is half of a hinge: constant share and mask.
+                let (share, interior) = if ALL {
+                    (k.half, k.one)
+                } else {
+                    (isa.load(prep.share[b][k3]), isa.load(prep.interior[b][k3]))
+                };
                 s[k3] = outer_side::<I, GRAD>(
                     isa,
                     &k,
@@ -895,9 +904,9 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                     isa.load(t.len[k3]),
                     isa.load(t.inv_len[k3]),
                     isa.load(prep.l0[b][k3]),
-                    isa.load(prep.share[b][k3]),
-                    isa.load(prep.interior[b][k3]),
-                    false,
+                    share,
+                    interior,
+                    ALL,
                     ns,
                     &prep.nb[b][k3],
                     &mut acc,

@@ -208,8 +208,15 @@ unsafe fn fixed<const N: usize, const ACC: bool>(
     out: &mut [f64],
 ) {
     for e in entries.chunks_exact(N + 1) {
-        let mut s = [0.0; 3];
-        for &o in &e[1..] {
+        // The first slot starts the sum: 0 + g is not g for g = -0, so a sum started at 0
+        // costs an addition per coordinate that the compiler may not drop.
+        let mut s = if N == 0 {
+            [0.0; 3]
+        } else {
+            // SAFETY: the caller's promise.
+            unsafe { slot(c, e[1] as usize) }
+        };
+        for &o in e.iter().skip(2) {
             // SAFETY: the caller's promise.
             let g = unsafe { slot(c, o as usize) };
             s = [s[0] + g[0], s[1] + g[1], s[2] + g[2]];
