@@ -117,15 +117,32 @@ fn fd_on_a_tetrahedron() {
 #[test]
 fn fused_model_equals_sum_of_terms() {
     let (_, model, x) = setup(2, 3);
+    check_fused_equals_sum(&model, &x);
+}
+
+/// With K_S at 1e-300 the other moduli over it would overflow the kernel's gradient unit
+/// (K_S), so the kernel falls back to the unit 1 and its general pass: the fused model
+/// must still equal its terms, each of which runs with its own unit.
+#[test]
+fn fused_model_equals_sum_of_terms_when_k_s_cannot_be_the_unit() {
+    let (mesh, _, x) = setup(2, 3);
+    let moduli = Moduli {
+        k_s: 1e-300,
+        ..Moduli::paper()
+    };
+    check_fused_equals_sum(&Model::new(&mesh, moduli).unwrap(), &x);
+}
+
+fn check_fused_equals_sum(model: &Model, x: &[Point3<f64>]) {
     let mut ws = model.workspace();
     let mut g = vec![Vector3::zeros(); x.len()];
-    let ev = model.energy_and_gradient_into(&x, &mut g, &mut ws);
+    let ev = model.energy_and_gradient_into(x, &mut g, &mut ws);
     assert_eq!(ev.status, Status::Ok);
     let mut sum = vec![Vector3::zeros(); x.len()];
     let mut e_sum = 0.0;
     for ((name, e), term) in ev.energies.named().into_iter().zip(model.terms()) {
         assert_eq!(term.name(), name);
-        let (te, st) = term.energy_and_accumulate_gradient(&x, &mut sum, &mut ws);
+        let (te, st) = term.energy_and_accumulate_gradient(x, &mut sum, &mut ws);
         assert_eq!(st, Status::Ok);
         assert!((te - e).abs() <= 1e-13 * e.abs(), "{name}");
         e_sum += te;
@@ -138,13 +155,13 @@ fn fused_model_equals_sum_of_terms() {
         .fold(0.0, f64::max);
     assert!(err <= 1e-13 * max_norm(&g));
     // Energy-only and gradient-only agree with the combined call.
-    let e_only = model.energy(&x, &mut ws);
+    let e_only = model.energy(x, &mut ws);
     assert_eq!(e_only.status, Status::Ok);
     for (a, b) in e_only.energies.named().iter().zip(ev.energies.named()) {
         assert!((a.1 - b.1).abs() <= 1e-14 * b.1.abs(), "{}", a.0);
     }
     let mut g2 = vec![Vector3::new(1.0, 1.0, 1.0); x.len()];
-    assert_eq!(model.gradient_into(&x, &mut g2, &mut ws), Status::Ok);
+    assert_eq!(model.gradient_into(x, &mut g2, &mut ws), Status::Ok);
     assert_eq!(g, g2, "gradient_into overwrites");
 }
 

@@ -281,22 +281,27 @@ impl Prepared {
     }
 }
 
-/// `true` when a term that works through the face normals is on (a degenerate face is then
-/// a failure).
 /// The unit (J/m^2) of the gradients that passes 1 and 2 compute: K_S when it is positive
-/// and every other modulus over it stays far from overflowing, 1 otherwise. The moduli and
-/// the derivatives dE/dA and dE/dV that reach the gradient are divided by it, and so are
-/// the corner gradients; pass 3 multiplies their sums back. With K_S as the unit (the
-/// `ALL` case) pass 2 multiplies by K_S nowhere, and holds fewer constants in registers.
+/// and every other positive modulus over it lies within 1e-100 and 1e100 (so that no ratio
+/// overflows or loses precision below the normal range), 1 otherwise. The moduli and the
+/// derivatives dE/dA and dE/dV that reach the gradient are divided by it, and so are the
+/// corner gradients; pass 3 multiplies their sums back. With K_S as the unit (the `ALL`
+/// case) pass 2 multiplies by K_S nowhere, and holds fewer constants in registers.
 fn gradient_unit(k: &Moduli) -> f64 {
-    let largest = k.k_b.max(k.k_area).max(k.k_local).max(k.k_v);
-    if k.k_s > 0.0 && largest / k.k_s < 1e100 {
+    let in_range = |m: f64| m == 0.0 || (1e-100..=1e100).contains(&(m / k.k_s));
+    if k.k_s > 0.0
+        && [k.k_b, k.k_area, k.k_local, k.k_v]
+            .into_iter()
+            .all(in_range)
+    {
         k.k_s
     } else {
         1.0
     }
 }
 
+/// `true` when a term that works through the face normals is on (a degenerate face is then
+/// a failure).
 fn needs_faces(k: &Moduli) -> bool {
     k.k_b > 0.0 || k.k_area > 0.0 || k.k_local > 0.0 || k.k_v > 0.0
 }
@@ -1341,4 +1346,33 @@ fn most_folded(prep: &Prepared, normals: &[f64]) -> (usize, f64) {
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_gradient_unit_is_k_s_unless_a_ratio_leaves_the_safe_range() {
+        let paper = Moduli::paper();
+        assert_eq!(gradient_unit(&paper), paper.k_s);
+        // A term that is off does not count.
+        assert_eq!(gradient_unit(&Moduli { k_b: 0.0, ..paper }), paper.k_s);
+        // No stretching, or a ratio that would overflow or fall below the normal range.
+        assert_eq!(gradient_unit(&Moduli { k_s: 0.0, ..paper }), 1.0);
+        assert_eq!(
+            gradient_unit(&Moduli {
+                k_s: 1e-300,
+                ..paper
+            }),
+            1.0
+        );
+        assert_eq!(
+            gradient_unit(&Moduli {
+                k_s: 1e300,
+                ..paper
+            }),
+            1.0
+        );
+    }
 }
