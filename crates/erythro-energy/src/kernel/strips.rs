@@ -396,8 +396,9 @@ fn cross_add<I: Isa>(isa: I, a: [I::V; 3], b: [I::V; 3], acc: [I::V; 3]) -> [I::
 /// Strip pass 2: the sides' stretching and bending and, with `GRAD`, the gradient of each
 /// strip point into `points`.
 ///
-/// `ALL`: every term is on and the surface is closed (the model's usual case), so the
-/// flags are constants and every outer side is half of a hinge.
+/// `ALL`: every term is on, K_S is the gradient's unit (`gradient_unit`) and the surface is
+/// closed (the model's usual case), so the flags are constants, K_S drops out and every
+/// outer side is half of a hinge.
 #[inline(always)]
 #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
 pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
