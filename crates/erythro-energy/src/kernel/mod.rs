@@ -11,8 +11,8 @@
 //! Most faces are grouped into strips of [`K`] = 4 faces in a row (`strips`), one strip per
 //! lane: a strip's inner sides are done once, whole, inside the lane. Most strips are pieces
 //! of snakes (`snakes`), which continue in the same lane of the next block: the side between
-//! two pieces is done once too, and their shared points are read and summed once. Every other edge is
-//! handled by the faces on its two sides, each with half its energy: a face needs only its
+//! two pieces is done once too, and their shared points are read and summed once. Every
+//! other edge is handled by the faces on its two sides, each with half its energy: a face needs only its
 //! neighbours' normals to finish its own gradient, so no pass works per edge and no pass
 //! scatters. The faces no strip takes go through per-face passes of the same structure.
 //!
@@ -593,9 +593,10 @@ fn hinge<I: Isa>(
 /// face's normal gathered through `nb`. Adds u n_other and u c to `sum_n` and `sum_c` (with
 /// `GRAD`; u from [`hinge`]) and returns s = share (dE/dL) / L.
 ///
-/// `halved`: every side of the pass is half of an interior edge (`share` 1/2, `interior` 1,
-/// both constants) and K_S is the unit ([`gradient_unit`]): the half is then folded into
-/// the constants, two multiplications fewer per side.
+/// `share` and `interior` are the lanes' share of the edge's stretching (1/2 inside, 1 on
+/// the boundary) and hinge mask. `halved`: every side of the pass is half of an interior
+/// edge and K_S is the unit ([`gradient_unit`]); the two are then constants 1/2 and 1, not
+/// loaded, and the half is folded into the constants, two multiplications fewer per side.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn outer_side<I: Isa, const GRAD: bool>(
@@ -606,8 +607,8 @@ fn outer_side<I: Isa, const GRAD: bool>(
     len: I::V,
     inv_len: I::V,
     l0: I::V,
-    share: I::V,
-    interior: I::V,
+    share: &F8,
+    interior: &F8,
     halved: bool,
     ns: [&[f64]; 3],
     nb: &[u32; W],
@@ -615,6 +616,11 @@ fn outer_side<I: Isa, const GRAD: bool>(
     sum_n: &mut [I::V; 3],
     sum_c: &mut I::V,
 ) -> I::V {
+    let (share, interior) = if halved {
+        (k.half, k.one)
+    } else {
+        (isa.load(*share), isa.load(*interior))
+    };
     let dl = len - l0;
     // With `halved`, dedl below is share dE/dL.
     let (mut dedl, half_k_b) = if halved {
@@ -694,8 +700,8 @@ struct Terms {
 /// W = dE/dN of one face and the prism volume's dz (the same at its three corners), from
 /// its unit normal `n`, `area` = (dE/dA_f) / 2 (dA_f/dN_f = n / 2), the bending sums of its
 /// sides (u n_other and u c, u = (dE/dc) / (-K_B) from [`hinge`]), 1/|N|, the corners' z
-/// summed and N_z. A strip face
-/// passes `area`, `inv_n` and `zsum` times its sigma, for W times sigma.
+/// summed and N_z. A strip face passes `area`, `inv_n` and `zsum` times its sigma, for W
+/// times sigma.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn face_w<I: Isa>(
@@ -782,7 +788,8 @@ fn rows(a: &[f64]) -> [&[f64]; 3] {
 }
 
 /// Pass 1 over the face blocks from `b0` on: normals, side vectors and lengths, 1/|N|,
-/// areas, prism volume pieces and the local-area energy.
+/// areas, prism volume pieces and the local-area energy; `k_local` is K_a in the unit of
+/// [`gradient_unit`] (it enters only the gradient's part).
 #[inline(always)]
 fn face_pass<I: Isa>(
     isa: I,
@@ -895,12 +902,6 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
         let mut sum_c = zero;
         if terms.sides {
             for k3 in 0..3 {
-                // With ALL every side is half of a hinge: constant share and mask.
-                let (share, interior) = if ALL {
-                    (k.half, k.one)
-                } else {
-                    (isa.load(prep.share[b][k3]), isa.load(prep.interior[b][k3]))
-                };
                 s[k3] = outer_side::<I, GRAD>(
                     isa,
                     &k,
@@ -909,8 +910,9 @@ fn side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                     isa.load(t.len[k3]),
                     isa.load(t.inv_len[k3]),
                     isa.load(prep.l0[b][k3]),
-                    share,
-                    interior,
+                    &prep.share[b][k3],
+                    &prep.interior[b][k3],
+                    // With ALL every side is half of a hinge.
                     ALL,
                     ns,
                     &prep.nb[b][k3],

@@ -291,7 +291,8 @@ pub(crate) struct StripTmp {
     zsum: [F8; K],
 }
 
-/// Strip pass 1: normals, side vectors and lengths, areas, volume pieces, local area.
+/// Strip pass 1: normals, side vectors and lengths, areas, volume pieces, local area;
+/// `k_local` is K_a in the unit of [`super::gradient_unit`].
 #[inline(always)]
 pub(crate) fn strip_face_pass<I: Isa>(
     isa: I,
@@ -445,12 +446,6 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
         // A macro, not a closure (see the chain of pass 1).
         macro_rules! outer {
             ($i:expr, $len:expr, $inv:expr, $l0:expr, $share:expr, $interior:expr, $nb:expr) => {{
-                // With ALL every outer side is half of a hinge: constant share and mask.
-                let (share, interior) = if ALL {
-                    (k.half, k.one)
-                } else {
-                    (isa.load($share), isa.load($interior))
-                };
                 outer_side::<I, GRAD>(
                     isa,
                     &k,
@@ -459,8 +454,9 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                     isa.load($len),
                     isa.load($inv),
                     isa.load($l0),
-                    share,
-                    interior,
+                    &$share,
+                    &$interior,
+                    // With ALL every outer side is half of a hinge.
                     ALL,
                     ns,
                     $nb,
