@@ -208,22 +208,30 @@ unsafe fn fixed<const N: usize, const ACC: bool>(
     out: &mut [f64],
 ) {
     for e in entries.chunks_exact(N + 1) {
-        // The first slot starts the sum: 0 + g is not g for g = -0, so a sum started at 0
-        // costs an addition per coordinate that the compiler may not drop.
-        let mut s = if N == 0 {
-            [0.0; 3]
-        } else {
-            // SAFETY: the caller's promise.
-            unsafe { slot(c, e[1] as usize) }
-        };
-        for &o in e.iter().skip(2) {
-            // SAFETY: the caller's promise.
-            let g = unsafe { slot(c, o as usize) };
-            s = [s[0] + g[0], s[1] + g[1], s[2] + g[2]];
-        }
         // SAFETY: the caller's promise.
-        unsafe { put::<ACC>(out, 3 * e[0] as usize, scale, s) };
+        unsafe { put::<ACC>(out, 3 * e[0] as usize, scale, sum_slots(c, &e[1..])) };
     }
+}
+
+/// The sum of the slots at `offsets`, started from the first (0 + g is not g for g = -0,
+/// so a sum started at 0 costs an addition per coordinate that the compiler may not drop).
+///
+/// # Safety
+/// o + 2 W < c.len() for every offset.
+#[inline(always)]
+#[allow(unsafe_code)]
+unsafe fn sum_slots(c: &[f64], offsets: &[u32]) -> [f64; 3] {
+    let Some((&first, rest)) = offsets.split_first() else {
+        return [0.0; 3];
+    };
+    // SAFETY: the caller's promise.
+    let mut s = unsafe { slot(c, first as usize) };
+    for &o in rest {
+        // SAFETY: the caller's promise.
+        let g = unsafe { slot(c, o as usize) };
+        s = [s[0] + g[0], s[1] + g[1], s[2] + g[2]];
+    }
+    s
 }
 
 /// The vertices with more than MAX_CLASS slots: entries `[v, n, o_1, ..., o_n]`.
@@ -235,14 +243,8 @@ unsafe fn fixed<const N: usize, const ACC: bool>(
 unsafe fn variable<const ACC: bool>(mut entries: &[u32], c: &[f64], scale: f64, out: &mut [f64]) {
     while let [v, n, rest @ ..] = entries {
         let (slots, next) = rest.split_at(*n as usize);
-        let mut s = [0.0; 3];
-        for &o in slots {
-            // SAFETY: the caller's promise.
-            let g = unsafe { slot(c, o as usize) };
-            s = [s[0] + g[0], s[1] + g[1], s[2] + g[2]];
-        }
         // SAFETY: the caller's promise.
-        unsafe { put::<ACC>(out, 3 * *v as usize, scale, s) };
+        unsafe { put::<ACC>(out, 3 * *v as usize, scale, sum_slots(c, slots)) };
         entries = next;
     }
 }
