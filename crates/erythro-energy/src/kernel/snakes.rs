@@ -38,9 +38,10 @@ pub(crate) struct Layout {
     pub left: Vec<u32>,
 }
 
-/// Pieces per run at most: snakes are cut into runs of `RUN` pieces, of which groups of
-/// equal length take more than of the snakes' own lengths. At 774 nodes 3, 4, 6, 8 and 16
-/// keep 25, 27, 31, 32 and 29 of the 47 blocks linked.
+/// Pieces per run at most: snakes are cut into runs of at most `RUN` pieces, because runs
+/// of a few fixed lengths fill groups of equal length more often than the snakes' own
+/// lengths would. At 774 nodes 3, 4, 6, 8 and 16 keep 25, 27, 31, 32 and 29 of the 47
+/// blocks linked.
 const RUN: usize = 8;
 
 /// Zigzag steps over a mesh.
