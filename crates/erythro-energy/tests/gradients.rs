@@ -356,6 +356,78 @@ fn folded_hinge_is_reported_with_finite_numbers() {
     }
 }
 
+/// The smallest n1.n2 over the hinges of `mesh` at `x`, computed here from the positions.
+fn smallest_hinge_cos(mesh: &TriMesh, x: &[Point3<f64>]) -> f64 {
+    let p = |v: u32| x[v as usize];
+    mesh.topology()
+        .hinges()
+        .iter()
+        .map(|h| {
+            let n1 = (p(h.j) - p(h.i)).cross(&(p(h.k) - p(h.i))).normalize();
+            let n2 = (p(h.i) - p(h.j)).cross(&(p(h.l) - p(h.j))).normalize();
+            n1.dot(&n2)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The kernel finds folds from its bending sum, not hinge by hinge (`folded` in the
+/// kernel): a hinge brought ever closer to a fold is reported folded exactly when its
+/// 1 + n1.n2 falls to FOLD_TOLERANCE, on a small and a larger mesh, serial and parallel.
+#[test]
+fn a_hinge_is_reported_folded_exactly_past_the_tolerance() {
+    let sphere = uniform_sphere(642, R).unwrap();
+    let h = sphere.topology().hinges()[40];
+    let oct = octahedron();
+    // (mesh, the vertex that moves, the vertex it moves onto)
+    for (mesh, from, onto) in [
+        (&oct, 5usize, 4usize),
+        (&sphere, h.l as usize, h.k as usize),
+    ] {
+        let (mut folds, mut clear) = (0, 0);
+        for par in [Parallelism::Serial, Parallelism::Parallel] {
+            let model = Model::new(mesh, Moduli::paper())
+                .unwrap()
+                .with_parallelism(par);
+            let mut ws = model.workspace();
+            let mut g = vec![Vector3::zeros(); mesh.n_vertices()];
+            for step in 0..60 {
+                // The moving vertex a fraction t of the way back from its target, t from
+                // 1 down to 1e-9.
+                let t = 10f64.powf(-9.0 * step as f64 / 59.0);
+                let mut x = mesh.positions().to_vec();
+                x[from] = x[onto] + (mesh.positions()[from] - x[onto]) * t;
+                let cos = smallest_hinge_cos(mesh, &x);
+                let margin = 1.0 + cos - erythro_energy::FOLD_TOLERANCE;
+                if margin.abs() < 1e-9 {
+                    continue; // round-off decides
+                }
+                let ev = model.energy_and_gradient_into(&x, &mut g, &mut ws);
+                match ev.status {
+                    Status::FoldedHinge { cos: c, .. } => {
+                        assert!(
+                            margin < 0.0,
+                            "t = {t:e}: reported folded at 1 + c = {}",
+                            1.0 + cos
+                        );
+                        assert!((c - cos).abs() < 1e-9, "t = {t:e}: cos {c} against {cos}");
+                        folds += 1;
+                    }
+                    Status::Ok => {
+                        assert!(
+                            margin > 0.0,
+                            "t = {t:e}: fold at 1 + c = {} missed",
+                            1.0 + cos
+                        );
+                        clear += 1;
+                    }
+                    other => panic!("t = {t:e}: {other:?}"),
+                }
+            }
+        }
+        assert!(folds > 10 && clear > 10, "{folds} folded, {clear} clear");
+    }
+}
+
 #[test]
 fn degenerate_face_and_nan_are_reported() {
     let mesh = octahedron();

@@ -21,9 +21,9 @@
 /// Laplacian alone is singular along uniform translations).
 #[derive(Debug, Clone)]
 pub struct LaplacianPreconditioner {
-    /// perm[k] = node at position k of the elimination order.
+    /// `perm[k]` = node at position k of the elimination order.
     perm: Vec<u32>,
-    /// 1 / L[k][k].
+    /// `1 / L[k][k]`.
     inv_diag: Vec<f64>,
     /// Column k of the strict lower factor: rows `row[start[k]..start[k + 1]]` (positions
     /// after k, ascending), values `val[..]`.
@@ -148,7 +148,7 @@ fn nested_dissection(adj: &[Vec<u32>]) -> Vec<u32> {
 }
 
 /// Column structures of the Cholesky factor for the elimination order `pos` (node to
-/// position): `structure[k]` lists, ascending, the positions after k with L[i][k] != 0.
+/// position): `structure[k]` lists, ascending, the positions after k with `L[i][k] != 0`.
 /// Each column is the matrix's own entries below the diagonal together with its children's
 /// columns in the elimination tree (the parent of k being its first entry).
 fn symbolic(adj: &[Vec<u32>], perm: &[u32], pos: &[u32]) -> Vec<Vec<u32>> {

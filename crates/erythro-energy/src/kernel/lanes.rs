@@ -118,6 +118,12 @@ impl F8 {
         ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
     }
 
+    /// The largest lane (NaN lanes are skipped).
+    #[inline(always)]
+    pub fn max_lane(self) -> f64 {
+        self.0.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+
     /// The smallest lane (NaN lanes are skipped).
     #[inline(always)]
     pub fn min_lane(self) -> f64 {

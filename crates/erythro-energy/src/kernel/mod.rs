@@ -98,6 +98,8 @@ pub(crate) struct Prepared {
     edges: Vec<[u32; 2]>,
     edge_faces: Vec<[u32; 2]>,
     pub hinge_of_edge: Vec<u32>,
+    /// The longest edge of the reference mesh (m), for [`folded`].
+    longest_rest_edge: f64,
     pub reference: ReferenceState,
 }
 
@@ -254,6 +256,7 @@ impl Prepared {
             edges: topo.edges().to_vec(),
             edge_faces: topo.edge_faces().to_vec(),
             hinge_of_edge,
+            longest_rest_edge: reference.edge_lengths().iter().copied().fold(0.0, f64::max),
             reference,
         }
     }
@@ -379,6 +382,9 @@ struct FaceSums {
     local: F8,
     /// Smallest |N|^2 - DEGENERATE_SIN2 |b - a|^2 |c - a|^2 (m^4) of a face.
     min_margin: F8,
+    /// Largest 1/|N| (1/m^2) of a face, degenerate faces and ghosts left out: the smallest
+    /// |N| bounds the bending of a folded hinge from below (`folded`).
+    max_inv_n: F8,
 }
 
 impl FaceSums {
@@ -387,6 +393,7 @@ impl FaceSums {
         volume6: F8::ZERO,
         local: F8::ZERO,
         min_margin: F8([f64::INFINITY; W]),
+        max_inv_n: F8::ZERO,
     };
     fn merge(self, o: Self) -> Self {
         Self {
@@ -394,6 +401,7 @@ impl FaceSums {
             volume6: self.volume6 + o.volume6,
             local: self.local + o.local,
             min_margin: self.min_margin.min(o.min_margin),
+            max_inv_n: self.max_inv_n.max(o.max_inv_n),
         }
     }
 }
@@ -406,6 +414,7 @@ struct FaceAcc<I: Isa> {
     volume6: I::V,
     local: I::V,
     min_margin: I::V,
+    max_inv_n: I::V,
 }
 
 impl<I: Isa> FaceAcc<I> {
@@ -418,6 +427,7 @@ impl<I: Isa> FaceAcc<I> {
             volume6: zero,
             local: zero,
             min_margin: isa.splat(f64::INFINITY),
+            max_inv_n: zero,
         }
     }
 
@@ -445,6 +455,8 @@ impl<I: Isa> FaceAcc<I> {
         // margin leaves the minimum alone.
         let margin = len2 - threshold + ghost;
         self.min_margin = isa.min(margin, self.min_margin);
+        // A NaN leaves the maximum alone; a degenerate face or a ghost has inv = 0.
+        self.max_inv_n = isa.max(inv, self.max_inv_n);
         // |N| = 2 A_n, and r = |N| / (2 A_n0) - 1.
         let n2a = len2 * inv;
         let r = isa.fma(n2a, half_inv_a0, -isa.splat(1.0));
@@ -463,6 +475,7 @@ impl<I: Isa> FaceAcc<I> {
             volume6: isa.store(self.volume6),
             local: isa.store(self.local),
             min_margin: isa.store(self.min_margin),
+            max_inv_n: isa.store(self.max_inv_n),
         }
     }
 }
@@ -477,23 +490,21 @@ fn inv_sqrt_or_zero<I: Isa>(isa: I, x: I::V) -> I::V {
 struct SideSums {
     /// Sum over face sides of share (L - L0)^2 (m^2).
     stretch: F8,
-    /// Sum over interior face sides of L (1 - c)/(1 + c) (m): twice the edges' sum.
+    /// Sum over interior face sides of L (1 - c)/(1 + c) (m): twice the edges' sum. Every
+    /// term is at least 0, and a folded hinge's at least 2 L (2 / FOLD_TOLERANCE - 1)
+    /// (`folded`).
     bend: F8,
-    /// Smallest n1.n2 of an interior side.
-    min_c: F8,
 }
 
 impl SideSums {
     const ZERO: Self = Self {
         stretch: F8::ZERO,
         bend: F8::ZERO,
-        min_c: F8([f64::INFINITY; W]),
     };
     fn merge(self, o: Self) -> Self {
         Self {
             stretch: self.stretch + o.stretch,
             bend: self.bend + o.bend,
-            min_c: self.min_c.min(o.min_c),
         }
     }
 }
@@ -503,7 +514,6 @@ impl SideSums {
 struct SideAcc<V> {
     stretch: V,
     bend: V,
-    min_c: V,
 }
 
 impl<V: Copy> SideAcc<V> {
@@ -512,7 +522,6 @@ impl<V: Copy> SideAcc<V> {
         Self {
             stretch: isa.splat(0.0),
             bend: isa.splat(0.0),
-            min_c: isa.splat(f64::INFINITY),
         }
     }
 
@@ -521,7 +530,6 @@ impl<V: Copy> SideAcc<V> {
         SideSums {
             stretch: isa.store(self.stretch),
             bend: isa.store(self.bend),
-            min_c: isa.store(self.min_c),
         }
     }
 }
@@ -564,8 +572,8 @@ impl<V> SideConsts<V> {
 /// The bending of a side with n1.n2 = `c` and length `len` (m), `interior` 1 on a hinge and
 /// 0 on the boundary: f = (1 - c)/(1 + c) (2 f with `double`) and u = L / (1 + c)^2 (m),
 /// both times `interior`, with 1 + c clamped at [`FOLD_TOLERANCE`]. dE/dc = -K_B u: the
-/// factor -K_B is applied once per face, in [`face_w`], instead of once per side. Lowers
-/// `min_c` to c.
+/// factor -K_B is applied once per face, in [`face_w`], instead of once per side. A hinge
+/// is not tested for a fold here: [`folded`] finds folds from the bending sum.
 #[inline(always)]
 fn hinge<I: Isa>(
     isa: I,
@@ -574,9 +582,7 @@ fn hinge<I: Isa>(
     len: I::V,
     interior: I::V,
     double: bool,
-    min_c: &mut I::V,
 ) -> (I::V, I::V) {
-    *min_c = isa.min(c, *min_c);
     let inv_cp = isa.recip(isa.max(k.one + c, k.fold));
     // (1 - c)/(1 + c) = 2/(1 + c) - 1; d/dc of 1/2 K_B L (1 - c)/(1 + c) = -K_B L / (1 + c)^2.
     let masked = inv_cp * interior;
@@ -634,9 +640,7 @@ fn outer_side<I: Isa, const GRAD: bool>(
     if bending {
         let m = isa.gather3(ns, nb);
         let c = dot3(isa, n, m);
-        // A boundary side names its own face (c = 1), a ghost has c = 0: neither is ever
-        // folded, so the minimum needs no mask.
-        let (f, dedc) = hinge(isa, k, c, len, interior, false, &mut acc.min_c);
+        let (f, dedc) = hinge(isa, k, c, len, interior, false);
         acc.bend = isa.fma(len, f, acc.bend);
         dedl = isa.fma(half_k_b, f, dedl);
         if GRAD {
@@ -1272,7 +1276,6 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         };
     }
 
-    let min_c = ss.min_c.min_lane();
     let degenerate = if needs_faces && fs.min_margin.min_lane() <= 0.0 {
         first_degenerate(prep, all_normals)
     } else {
@@ -1280,8 +1283,7 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
     };
     let status = if let Some(face) = degenerate {
         Status::DegenerateFace { face }
-    } else if k.k_b > 0.0 && min_c <= -1.0 + FOLD_TOLERANCE {
-        let (hinge, cos) = most_folded(prep, all_normals);
+    } else if let Some((hinge, cos)) = folded(prep, k, &fs, &ss, all_normals) {
         Status::FoldedHinge { hinge, cos }
     } else if !(energies.total().is_finite() && gradient_finite) {
         Status::NonFinite
@@ -1319,6 +1321,38 @@ type StripSideArgs<'a, I> = (
     &'a [[V3; K]],
     &'a [StripTmp],
 );
+
+/// The most folded hinge and its n1.n2 when one is folded (n1.n2 at or below
+/// -1 + [`FOLD_TOLERANCE`]) and bending is on.
+///
+/// The passes do not test each hinge (a minimum per hinge cost 2 % of the evaluation). A
+/// folded hinge's 1 + n1.n2 is clamped at FOLD_TOLERANCE, so it adds at least
+/// 2 L (2 / FOLD_TOLERANCE - 1) to the bending sum (twice the edges' sum of
+/// L (1 - c) / (1 + c), every term at least 0). Its length L is at least |N| / L_max for
+/// either of its faces (|N| is at most L times another side), so at least
+/// min |N| / L_max; and every side is at most L_max = max L0 + sqrt(sum (L - L0)^2), the
+/// stretching sum. A bending sum below half that bound rules every fold out; otherwise
+/// [`most_folded`] looks at every hinge. On a mesh that is not nearly folded the sum lies
+/// orders of magnitude below the bound.
+fn folded(
+    prep: &Prepared,
+    k: &Moduli,
+    fs: &FaceSums,
+    ss: &SideSums,
+    normals: &[f64],
+) -> Option<(usize, f64)> {
+    if k.k_b <= 0.0 {
+        return None;
+    }
+    let inv_n = fs.max_inv_n.max_lane();
+    let longest = prep.longest_rest_edge + ss.stretch.sum().sqrt();
+    let bound = 0.5 * (2.0 / FOLD_TOLERANCE - 1.0) / (inv_n * longest);
+    if inv_n > 0.0 && ss.bend.sum() < bound {
+        return None;
+    }
+    let (hinge, cos) = most_folded(prep, normals);
+    (cos <= -1.0 + FOLD_TOLERANCE).then_some((hinge, cos))
+}
 
 /// The smallest mesh face whose normal pass 1 set to zero: the report of a degenerate
 /// face, off the hot path.

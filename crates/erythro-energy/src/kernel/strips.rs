@@ -480,7 +480,7 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
                     let nb = $nb;
                     let c = dot3(isa, n[i], nb);
                     // 2 f: the hinge counts as the two face sides the per-face sums expect.
-                    let (f2, dedc) = hinge(isa, &k, c, len, k.one, true, &mut acc.min_c);
+                    let (f2, dedc) = hinge(isa, &k, c, len, k.one, true);
                     acc.bend = isa.fma(len, f2, acc.bend);
                     dedl = isa.fma(k.quarter_k_b, f2, dedl);
                     if GRAD {
