@@ -303,6 +303,15 @@ fn gradient_unit(k: &Moduli) -> f64 {
     }
 }
 
+/// The moduli that pass 1 uses, in the unit of [`gradient_unit`]: K_a (J/m^2) for the
+/// local area's part of the gradient, and K_B (J), which pass 1 folds into the 1/|N| it
+/// hands on, so that pass 2 multiplies by K_B nowhere.
+#[derive(Debug, Clone, Copy)]
+struct FaceCoeffs {
+    k_local: f64,
+    k_b: f64,
+}
+
 /// `true` when a term that works through the face normals is on (a degenerate face is then
 /// a failure).
 fn needs_faces(k: &Moduli) -> bool {
@@ -319,7 +328,8 @@ struct FaceTmp {
     /// side of zero length.
     len: V3,
     inv_len: V3,
-    /// 1/|N| (1/m^2), 0 on degenerate faces and ghosts.
+    /// -K_B / |N| (J/m^2, in the unit of [`gradient_unit`]), 0 on degenerate faces and
+    /// ghosts.
     inv_n: F8,
     /// K_a (A_n - A_n0) / A_n0 / 2 (J/m^2): the local-area part of dE/dA_n, halved.
     q: F8,
@@ -538,7 +548,6 @@ impl<V: Copy> SideAcc<V> {
 /// [`gradient_unit`].
 struct SideConsts<V> {
     k_s: V,
-    neg_k_b: V,
     half_k_b: V,
     quarter_k_b: V,
     half: V,
@@ -555,7 +564,6 @@ impl<V> SideConsts<V> {
     fn new<I: Isa<V = V>>(isa: I, gc: &GradCoeffs) -> Self {
         Self {
             k_s: isa.splat(gc.k_s),
-            neg_k_b: isa.splat(-gc.k_b),
             half_k_b: isa.splat(0.5 * gc.k_b),
             quarter_k_b: isa.splat(0.25 * gc.k_b),
             half: isa.splat(0.5),
@@ -703,9 +711,9 @@ struct Terms {
 
 /// W = dE/dN of one face and the prism volume's dz (the same at its three corners), from
 /// its unit normal `n`, `area` = (dE/dA_f) / 2 (dA_f/dN_f = n / 2), the bending sums of its
-/// sides (u n_other and u c, u = (dE/dc) / (-K_B) from [`hinge`]), 1/|N|, the corners' z
-/// summed and N_z. A strip face passes `area`, `inv_n` and `zsum` times its sigma, for W
-/// times sigma.
+/// sides (u n_other and u c, u = (dE/dc) / (-K_B) from [`hinge`]), `neg_k_b_inv_n` =
+/// -K_B / |N| from pass 1, the corners' z summed and N_z. A strip face passes `area`,
+/// `neg_k_b_inv_n` and `zsum` times its sigma, for W times sigma.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn face_w<I: Isa>(
@@ -716,7 +724,7 @@ fn face_w<I: Isa>(
     area: I::V,
     sum_n: [I::V; 3],
     sum_c: I::V,
-    inv_n: I::V,
+    neg_k_b_inv_n: I::V,
     zsum: I::V,
     nz: I::V,
 ) -> ([I::V; 3], I::V) {
@@ -727,14 +735,13 @@ fn face_w<I: Isa>(
         // / |N|) + sum(dE/dc n_other) / |N|.
         let mut a = if t.area_terms { area } else { zero };
         // The sums hold u = (dE/dc) / (-K_B) (`hinge`).
-        let inv_n = k.neg_k_b * inv_n;
         if t.bending {
-            a = isa.fma(-sum_c, inv_n, a);
+            a = isa.fma(-sum_c, neg_k_b_inv_n, a);
         }
         w = scale3(n, a);
         if t.bending {
             for d in 0..3 {
-                w[d] = isa.fma(sum_n[d], inv_n, w[d]);
+                w[d] = isa.fma(sum_n[d], neg_k_b_inv_n, w[d]);
             }
         }
     }
@@ -791,20 +798,20 @@ fn rows(a: &[f64]) -> [&[f64]; 3] {
     [a, &a[W.min(a.len())..], &a[(2 * W).min(a.len())..]]
 }
 
-/// Pass 1 over the face blocks from `b0` on: normals, side vectors and lengths, 1/|N|,
-/// areas, prism volume pieces and the local-area energy; `k_local` is K_a in the unit of
-/// [`gradient_unit`] (it enters only the gradient's part).
+/// Pass 1 over the face blocks from `b0` on: normals, side vectors and lengths, -K_B/|N|,
+/// areas, prism volume pieces and the local-area energy.
 #[inline(always)]
 fn face_pass<I: Isa>(
     isa: I,
     prep: &Prepared,
-    k_local: f64,
+    fc: FaceCoeffs,
     x: &[f64],
     b0: usize,
     normals: &mut [V3],
     tmp: &mut [FaceTmp],
 ) -> FaceSums {
-    let half_kl = isa.splat(0.5 * k_local);
+    let half_kl = isa.splat(0.5 * fc.k_local);
+    let neg_k_b = isa.splat(-fc.k_b);
     let mut acc = FaceAcc::start(isa);
     let xs = [x, &x[1.min(x.len())..], &x[2.min(x.len())..]];
     for (j, (o_n, o_t)) in normals.iter_mut().zip(tmp.iter_mut()).enumerate() {
@@ -843,7 +850,7 @@ fn face_pass<I: Isa>(
                 [l2[0] * inv_len[0], l2[1] * inv_len[1], l2[2] * inv_len[2]],
             ),
             inv_len: store3(isa, inv_len),
-            inv_n: isa.store(inv),
+            inv_n: isa.store(neg_k_b * inv),
             q: isa.store(half_kl * r),
             nz: isa.store(n[2]),
             zsum: isa.store(zsum),
@@ -1107,8 +1114,12 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
     } = args;
     let needs_faces = needs_faces(k);
     let scale = gradient_unit(k);
-    // Pass 1 uses K_a only for its part of the gradient, in units of `scale`.
-    let k_local = k.k_local / scale;
+    // Pass 1 uses K_a only for its part of the gradient, and K_B to scale 1/|N|, in units
+    // of `scale`.
+    let fc = FaceCoeffs {
+        k_local: k.k_local / scale,
+        k_b: k.k_b / scale,
+    };
     let xf: &[f64] = bytemuck::cast_slice(x);
     let nsb = prep.n_strip_blocks();
     let nfb = prep.n_face_blocks();
@@ -1130,7 +1141,7 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
                     let blocks = &strips[c * cs..c * cs + tmp.len()];
                     isa.vectorize(
                         #[inline(always)]
-                        || strips::strip_face_pass(isa, blocks, k_local, xf, normals, tmp),
+                        || strips::strip_face_pass(isa, blocks, fc, xf, normals, tmp),
                     )
                 })
                 .reduce(|| FaceSums::ZERO, FaceSums::merge);
@@ -1141,14 +1152,14 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
                 .map(|(c, (normals, tmp))| {
                     isa.vectorize(
                         #[inline(always)]
-                        || face_pass(isa, prep, k_local, xf, c * cf, normals, tmp),
+                        || face_pass(isa, prep, fc, xf, c * cf, normals, tmp),
                     )
                 })
                 .reduce(|| FaceSums::ZERO, FaceSums::merge);
             s.merge(f)
         } else {
-            strips::strip_face_pass(isa, strips, k_local, xf, sn, st)
-                .merge(face_pass(isa, prep, k_local, xf, 0, fnm, ft))
+            strips::strip_face_pass(isa, strips, fc, xf, sn, st)
+                .merge(face_pass(isa, prep, fc, xf, 0, fnm, ft))
         }
     };
     let a0 = prep.reference.area();

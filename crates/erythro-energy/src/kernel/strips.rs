@@ -14,8 +14,9 @@
 use super::lanes::{F8, Isa, W};
 use super::snakes::Link;
 use super::{
-    FaceAcc, FaceSums, GradCoeffs, OuterSide, SideAcc, SideConsts, SideSums, V3, across, add3,
-    cross3, dot3, face_w, hinge, inv_sqrt_or_zero, load3, outer_side, scale3, store3, sub3,
+    FaceAcc, FaceCoeffs, FaceSums, GradCoeffs, OuterSide, SideAcc, SideConsts, SideSums, V3,
+    across, add3, cross3, dot3, face_w, hinge, inv_sqrt_or_zero, load3, outer_side, scale3, store3,
+    sub3,
 };
 use crate::reference::ReferenceState;
 use erythro_mesh::{NO_FACE, TriMesh};
@@ -282,7 +283,8 @@ pub(crate) struct StripTmp {
     chain_inv: [F8; K + 1],
     long_len: [F8; K],
     long_inv: [F8; K],
-    /// sigma_i / |N_i| (1/m^2), 0 on degenerate faces and ghosts.
+    /// -K_B sigma_i / |N_i| (J/m^2, in the unit of [`super::gradient_unit`]), 0 on
+    /// degenerate faces and ghosts.
     inv_n: [F8; K],
     /// K_a (A_n - A_n0) / A_n0 / 2 (J/m^2).
     q: [F8; K],
@@ -291,18 +293,18 @@ pub(crate) struct StripTmp {
     zsum: [F8; K],
 }
 
-/// Strip pass 1: normals, side vectors and lengths, areas, volume pieces, local area;
-/// `k_local` is K_a in the unit of [`super::gradient_unit`].
+/// Strip pass 1: normals, side vectors and lengths, areas, volume pieces, local area.
 #[inline(always)]
 pub(crate) fn strip_face_pass<I: Isa>(
     isa: I,
     blocks: &[StripBlock],
-    k_local: f64,
+    fc: FaceCoeffs,
     x: &[f64],
     normals: &mut [[V3; K]],
     tmp: &mut [StripTmp],
 ) -> FaceSums {
-    let half_kl = isa.splat(0.5 * k_local);
+    let half_kl = isa.splat(0.5 * fc.k_local);
+    let neg_k_b = isa.splat(-fc.k_b);
     let zero = isa.splat(0.0);
     let mut acc = FaceAcc::start(isa);
     let xs = [x, &x[1.min(x.len())..], &x[2.min(x.len())..]];
@@ -362,7 +364,7 @@ pub(crate) fn strip_face_pass<I: Isa>(
             );
             let sinv = sigma * inv;
             o_n[i] = store3(isa, scale3(m, sinv));
-            o_t.inv_n[i] = isa.store(sinv);
+            o_t.inv_n[i] = isa.store(neg_k_b * sinv);
             o_t.q[i] = isa.store(half_kl * r);
             o_t.nz[i] = isa.store(nz);
             o_t.zsum[i] = isa.store(sigma * zsum);
