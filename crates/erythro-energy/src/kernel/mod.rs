@@ -580,7 +580,8 @@ impl<V> SideConsts<V> {
 /// The bending of a side with n1.n2 = `c` and length `len` (m), `interior` 1 on a hinge and
 /// 0 on the boundary: f = (1 - c)/(1 + c) (2 f with `double`) and u = L / (1 + c)^2 (m),
 /// both times `interior`, with 1 + c clamped at [`FOLD_TOLERANCE`]. dE/dc = -K_B u: the
-/// factor -K_B is applied once per face, in [`face_w`], instead of once per side. A hinge
+/// factor -K_B is applied once per face, to the 1/|N| that pass 1 hands on, instead of once
+/// per side. A hinge
 /// is not tested for a fold here: [`folded`] finds folds from the bending sum.
 #[inline(always)]
 fn hinge<I: Isa>(
