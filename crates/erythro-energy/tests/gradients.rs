@@ -372,22 +372,29 @@ fn smallest_hinge_cos(mesh: &TriMesh, x: &[Point3<f64>]) -> f64 {
 
 /// The kernel finds folds from its bending sum, not hinge by hinge (`folded` in the
 /// kernel): a hinge brought ever closer to a fold is reported folded exactly when its
-/// 1 + n1.n2 falls to FOLD_TOLERANCE, on a small and a larger mesh, serial and parallel.
+/// 1 + n1.n2 falls to FOLD_TOLERANCE, on a small and a larger mesh, serial and parallel,
+/// with every term on (the kernel's specialised pass) and with bending alone (its general
+/// pass, K_S = 0).
 #[test]
 fn a_hinge_is_reported_folded_exactly_past_the_tolerance() {
     let sphere = uniform_sphere(642, R).unwrap();
     let h = sphere.topology().hinges()[40];
     let oct = octahedron();
+    let paper = Moduli::paper();
+    let bending_alone = paper.each_term_alone()[1];
+    assert!(bending_alone.k_b > 0.0 && bending_alone.k_s == 0.0);
     // (mesh, the vertex that moves, the vertex it moves onto)
     for (mesh, from, onto) in [
         (&oct, 5usize, 4usize),
         (&sphere, h.l as usize, h.k as usize),
     ] {
         let (mut folds, mut clear) = (0, 0);
-        for par in [Parallelism::Serial, Parallelism::Parallel] {
-            let model = Model::new(mesh, Moduli::paper())
-                .unwrap()
-                .with_parallelism(par);
+        for (moduli, par) in [
+            (paper, Parallelism::Serial),
+            (paper, Parallelism::Parallel),
+            (bending_alone, Parallelism::Serial),
+        ] {
+            let model = Model::new(mesh, moduli).unwrap().with_parallelism(par);
             let mut ws = model.workspace();
             let mut g = vec![Vector3::zeros(); mesh.n_vertices()];
             for step in 0..60 {
