@@ -581,8 +581,8 @@ impl<V> SideConsts<V> {
 /// 0 on the boundary: f = (1 - c)/(1 + c) (2 f with `double`) and u = L / (1 + c)^2 (m),
 /// both times `interior`, with 1 + c clamped at [`FOLD_TOLERANCE`]. dE/dc = -K_B u: the
 /// factor -K_B is applied once per face, to the 1/|N| that pass 1 hands on, instead of once
-/// per side. A hinge
-/// is not tested for a fold here: [`folded`] finds folds from the bending sum.
+/// per side. A hinge is not tested for a fold here: [`folded`] finds folds from the
+/// bending sum.
 #[inline(always)]
 fn hinge<I: Isa>(
     isa: I,
@@ -1189,7 +1189,7 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
 
     let gc = GradCoeffs {
         k_s: k.k_s / scale,
-        k_b: k.k_b / scale,
+        k_b: fc.k_b,
         half_de_da: 0.5 * de_da / scale,
         de_dv6: de_dv / 6.0 / scale,
         area_terms: k.k_area > 0.0 || k.k_local > 0.0,
@@ -1357,10 +1357,12 @@ fn folded(
         return None;
     }
     let inv_n = fs.max_inv_n.max_lane();
-    let longest = prep.longest_rest_edge + ss.stretch.sum().sqrt();
-    let bound = 0.5 * (2.0 / FOLD_TOLERANCE - 1.0) / (inv_n * longest);
-    if inv_n > 0.0 && ss.bend.sum() < bound {
-        return None;
+    if inv_n > 0.0 {
+        let longest = prep.longest_rest_edge + ss.stretch.sum().sqrt();
+        let bound = 0.5 * (2.0 / FOLD_TOLERANCE - 1.0) / (inv_n * longest);
+        if ss.bend.sum() < bound {
+            return None;
+        }
     }
     let (hinge, cos) = most_folded(prep, normals);
     (cos <= -1.0 + FOLD_TOLERANCE).then_some((hinge, cos))
