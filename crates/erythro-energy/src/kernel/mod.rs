@@ -12,9 +12,10 @@
 //! lane: a strip's inner sides are done once, whole, inside the lane. Most strips are pieces
 //! of snakes (`snakes`), which continue in the same lane of the next block: the side between
 //! two pieces is done once too, and their shared points are read and summed once. Every
-//! other edge is handled by the faces on its two sides, each with half its energy: a face needs only its
-//! neighbours' normals to finish its own gradient, so no pass works per edge and no pass
-//! scatters. The faces no strip takes go through per-face passes of the same structure.
+//! other edge is handled by the faces on its two sides, each with half its energy: a face
+//! needs only its neighbours' normals to finish its own gradient, so no pass works per edge
+//! and no pass scatters. The faces no strip takes go through per-face passes of the same
+//! structure.
 //!
 //! - Pass 1 (strips, then faces): normals, side vectors and lengths, areas, prism-volume
 //!   pieces and the local-area energy.
