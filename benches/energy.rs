@@ -1,14 +1,17 @@
 //! Criterion benchmarks of the membrane energy: energy plus forces at 642 to 40,962 nodes,
 //! serial and parallel, and each term alone. Bench ids carry the mesh size (nodes).
 //!
-//! Run with `cargo bench --bench energy`. `serial` and `parallel` take the fastest build of
-//! the kernel the CPU has (AVX-512 where it has AVX-512 F and VL, else AVX2 + FMA, else
-//! portable); `serial_avx2` is limited to AVX2 and `serial_portable` to the portable code.
-//! The 774-node case is the oracle's Fibonacci sphere (`../shared/reference/oracle/fib774`)
-//! and is skipped when that folder is absent.
+//! Run with `cargo bench --bench energy`. `serial` and `parallel` take the fused kernel on
+//! the fastest instruction set the CPU has (AVX-512 where it has AVX-512 F and VL, else
+//! AVX2 + FMA, else portable); `serial_avx512`, `serial_avx2` and `serial_portable` pin one
+//! ([`Isa`], those the CPU has), and `reference_serial` evaluates every term by its
+//! reference implementation. In `term_alone`, `E_X` is the reference term and `fused_E_X`
+//! the fused kernel with only that term on. The 774-node case is the oracle's Fibonacci
+//! sphere (`../shared/reference/oracle/fib774`), or the paper scene's sphere when that
+//! folder is absent.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use erythro::energy::{Model, Moduli, Parallelism};
+use erythro::energy::{Backend, Isa, Model, Moduli, Parallelism};
 use erythro::mesh::TriMesh;
 use erythro::mesh::nalgebra::{Point3, Vector3};
 use std::hint::black_box;
@@ -65,11 +68,10 @@ fn perturbed(mesh: &TriMesh) -> Vec<Point3<f64>> {
 
 fn meshes() -> Vec<TriMesh> {
     let mut v = vec![icosphere(3)];
-    if let Some(m) = fib774() {
-        v.push(m);
-    } else {
-        eprintln!("skipping the 774-node case: ../shared/reference/oracle is absent");
-    }
+    v.push(fib774().unwrap_or_else(|| {
+        eprintln!("../shared/reference/oracle is absent: the 774-node case is the paper's sphere");
+        erythro::mesh::generate::uniform_sphere(774, R).expect("the paper's sphere")
+    }));
     v.extend([icosphere(4), icosphere(5), icosphere(6)]);
     v
 }
@@ -99,20 +101,20 @@ fn bench_total(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("energy_only_serial", n), &x, |b, x| {
             b.iter(|| model.energy(black_box(x), &mut ws))
         });
-        // The AVX2 build, as on a CPU without AVX-512, and the portable one, as on a CPU
-        // without AVX2 and FMA.
+        // Each instruction set the CPU has, as on a CPU without the faster ones.
         let mut grad = vec![Vector3::zeros(); n];
-        let limits: [(&str, fn()); 2] = [
-            ("serial_avx2", || erythro::energy::force_avx2(true)),
-            ("serial_portable", || erythro::energy::force_baseline(true)),
-        ];
-        for (label, limit) in limits {
-            limit();
+        for isa in Isa::available() {
+            let model = model.clone().with_isa(isa).unwrap();
+            let label = format!("serial_{}", isa.name());
             g.bench_with_input(BenchmarkId::new(label, n), &x, |b, x| {
                 b.iter(|| model.energy_and_gradient_into(black_box(x), &mut grad, &mut ws))
             });
-            erythro::energy::force_baseline(false);
         }
+        let reference = model.clone().with_backend(Backend::Reference).unwrap();
+        let mut ws = reference.workspace();
+        g.bench_with_input(BenchmarkId::new("reference_serial", n), &x, |b, x| {
+            b.iter(|| reference.energy_and_gradient_into(black_box(x), &mut grad, &mut ws))
+        });
     }
     g.finish();
 }
@@ -136,6 +138,19 @@ fn bench_terms(c: &mut Criterion) {
                     grad.fill(Vector3::zeros());
                     term.energy_and_accumulate_gradient(black_box(x), &mut grad, &mut ws)
                 })
+            });
+        }
+        for (alone, name) in Moduli::paper()
+            .each_term_alone()
+            .into_iter()
+            .zip(model.term_names())
+        {
+            let fused = Model::new(&mesh, alone)
+                .unwrap()
+                .with_parallelism(Parallelism::Serial);
+            let mut ws = fused.workspace();
+            g.bench_with_input(BenchmarkId::new(format!("fused_{name}"), n), &x, |b, x| {
+                b.iter(|| fused.energy_and_gradient_into(black_box(x), &mut grad, &mut ws))
             });
         }
     }

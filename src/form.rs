@@ -83,23 +83,34 @@ pub fn moduli(scene: &Scene) -> Moduli {
     }
 }
 
-/// The initial mesh of a scene.
+/// The initial mesh of a scene. The scene must be valid ([`Scene::validate`], which
+/// [`Scene::load`] runs): a generated mesh has its radius and size, a file its path.
 pub fn initial_mesh(scene: &Scene) -> Result<TriMesh, FormError> {
     let s = &scene.mesh;
-    let radius = s.radius.unwrap_or(3.27e-6);
+    let missing = |key: &str| {
+        FormError::Scene(SceneError::Invalid {
+            origin: scene.name.clone(),
+            key: key.to_owned(),
+            value: "(missing)".into(),
+            reason: "the scene was not validated".into(),
+        })
+    };
+    let radius = || s.radius.ok_or_else(|| missing("mesh.radius"));
     Ok(match s.kind {
-        MeshKind::Uniform => uniform_sphere(s.nodes.unwrap_or(774), radius)?,
+        MeshKind::Uniform => {
+            uniform_sphere(s.nodes.ok_or_else(|| missing("mesh.nodes"))?, radius()?)?
+        }
         MeshKind::Geodesic => {
-            let [m, n] = s.geodesic.unwrap_or([9, 0]);
-            geodesic(m, n, radius)?
+            let [m, n] = s.geodesic.ok_or_else(|| missing("mesh.geodesic"))?;
+            geodesic(m, n, radius()?)?
         }
         MeshKind::File => {
-            let unit = match s.unit.as_deref().unwrap_or("m") {
-                "um" => LengthUnit::Micrometre,
-                "mm" => LengthUnit::Millimetre,
+            let unit = match s.unit.as_deref() {
+                Some("um") => LengthUnit::Micrometre,
+                Some("mm") => LengthUnit::Millimetre,
                 _ => LengthUnit::Metre,
             };
-            let path = s.path.as_deref().unwrap_or(Path::new(""));
+            let path = s.path.as_deref().ok_or_else(|| missing("mesh.path"))?;
             erythro_io::read_mesh_with(path, &ReadOptions::default().with_unit(unit))?
         }
     })
@@ -108,7 +119,7 @@ pub fn initial_mesh(scene: &Scene) -> Result<TriMesh, FormError> {
 /// Builds the mesh, the model and the method of `scene`.
 pub fn prepare(scene: &Scene) -> Result<Prepared, FormError> {
     let mesh = initial_mesh(scene)?;
-    let model = Model::new(&mesh, moduli(scene))?;
+    let model = Model::new(&mesh, moduli(scene))?.with_backend(scene.model.backend())?;
     let method: Method = scene
         .method
         .name
@@ -189,10 +200,10 @@ pub fn relax(
     let settings = method_settings(scene);
     let method = prepared.method;
     let mut history = scene.output.history.then(History::default);
-    let radius_perturbation = scene.method.perturbation.unwrap_or(1e-3);
+    let radius_perturbation = scene.method.perturbation();
     let perturbation = (radius_perturbation > 0.0).then(|| Perturbation {
         relative_amplitude: radius_perturbation,
-        seed: scene.method.seed.unwrap_or(1),
+        seed: scene.method.seed(),
     });
     let start = Instant::now();
     let problem = erythro_integrate::ModelProblem::new(&prepared.model);
@@ -224,40 +235,43 @@ pub fn relax(
     })
 }
 
-/// The paper's five energies and their sum (J), named as in the paper for JSON output
-/// (`summary.json`, `erythro energy --json`).
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+/// Each term's energy under its name and their sum `E_total` (J), for JSON output
+/// (`summary.json`, `erythro energy --json`): one key per term of the model, in its order.
+#[derive(Debug, Clone, PartialEq)]
 pub struct EnergyTerms {
-    /// Stretching energy (J).
-    #[serde(rename = "E_S")]
-    pub e_s: f64,
-    /// Bending energy (J).
-    #[serde(rename = "E_B")]
-    pub e_b: f64,
-    /// Global area energy (J).
-    #[serde(rename = "E_A")]
-    pub e_area: f64,
-    /// Local area energy (J).
-    #[serde(rename = "E_a")]
-    pub e_local: f64,
-    /// Volume energy (J).
-    #[serde(rename = "E_V")]
-    pub e_v: f64,
+    /// The terms' names and energies (J), in the model's order.
+    pub terms: Vec<(String, f64)>,
     /// Total energy (J).
-    #[serde(rename = "E_total")]
     pub e_total: f64,
 }
 
-impl From<TermEnergies> for EnergyTerms {
-    fn from(e: TermEnergies) -> Self {
+impl EnergyTerms {
+    /// The energies of one evaluation of `model`, named.
+    pub fn new(model: &Model, energies: &TermEnergies) -> Self {
         Self {
-            e_s: e.e_s,
-            e_b: e.e_b,
-            e_area: e.e_area,
-            e_local: e.e_local,
-            e_v: e.e_v,
-            e_total: e.total(),
+            terms: model
+                .named(energies)
+                .map(|(n, e)| (n.to_owned(), e))
+                .collect(),
+            e_total: energies.total(),
         }
+    }
+
+    /// The energy of the term called `name` (J), if the model has it.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.terms.iter().find(|(n, _)| n == name).map(|&(_, e)| e)
+    }
+}
+
+impl Serialize for EnergyTerms {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(self.terms.len() + 1))?;
+        for (name, e) in &self.terms {
+            map.serialize_entry(name, e)?;
+        }
+        map.serialize_entry("E_total", &self.e_total)?;
+        map.end()
     }
 }
 
@@ -280,9 +294,12 @@ pub struct Summary {
     pub wall_s: f64,
     /// The criterion that stopped the run.
     pub stopped_by: String,
-    /// Per-term and total energies, flattened into the JSON as `E_S` ... `E_total`.
+    /// Per-term and total energies, flattened into the JSON as `E_S` ... `E_total` (one
+    /// key per term of the model).
     #[serde(flatten)]
     pub energy: EnergyTerms,
+    /// The backend that evaluated the terms (`auto`, `reference` or `fused`).
+    pub backend: String,
     /// Largest node force at the end (N).
     pub max_force_n: f64,
     /// Surface area (m^2).
@@ -310,6 +327,7 @@ impl Summary {
     pub fn new(prepared: &Prepared, relaxed: &Relaxed) -> Self {
         let e = relaxed.outcome.energy.terms;
         let s = &relaxed.shape;
+        let model = &prepared.model;
         Self {
             scene: prepared.scene.name.clone(),
             nodes: relaxed.mesh.n_vertices(),
@@ -319,7 +337,8 @@ impl Summary {
             force_evaluations: relaxed.outcome.n_gradient_evals,
             wall_s: relaxed.wall_s,
             stopped_by: stop_name(relaxed.outcome.stop).to_owned(),
-            energy: e.into(),
+            energy: EnergyTerms::new(model, &e),
+            backend: model.backend().name().to_owned(),
             max_force_n: relaxed.outcome.max_force,
             area_m2: s.area,
             volume_m3: s.volume,
@@ -527,27 +546,28 @@ pub fn write_outputs(
         }
     }
     if let Some(h) = relaxed.history.as_ref().filter(|_| out.history) {
-        write_text(&out_dir.join("history.csv"), &history_csv(h), &mut written)?;
+        let csv = history_csv(h, &prepared.model);
+        write_text(&out_dir.join("history.csv"), &csv, &mut written)?;
         if out.plots {
             let t = time_axis(prepared.method, h);
             let series = |name: &str, f: &dyn Fn(&Sample<TermEnergies>) -> f64| {
                 Series::line(name, h.samples.iter().map(|s| (t.0(s), f(s))).collect())
             };
-            let energy = Plot {
-                title: format!("Energy of the membrane ({})", prepared.scene.name),
-                x_label: t.1.to_owned(),
-                y_label: "energy E (J)".into(),
-                log_y: true,
-                equal_aspect: false,
-                series: vec![
-                    series("E_total", &|s| s.energy.total),
-                    series("E_S stretching", &|s| s.energy.terms.e_s),
-                    series("E_B bending", &|s| s.energy.terms.e_b),
-                    series("E_A global area", &|s| s.energy.terms.e_area),
-                    series("E_a local area", &|s| s.energy.terms.e_local),
-                    series("E_V volume", &|s| s.energy.terms.e_v),
-                ],
-            };
+            let energy =
+                Plot {
+                    title: format!("Energy of the membrane ({})", prepared.scene.name),
+                    x_label: t.1.to_owned(),
+                    y_label: "energy E (J)".into(),
+                    log_y: true,
+                    equal_aspect: false,
+                    series: std::iter::once(series("E_total", &|s| s.energy.total))
+                        .chain(
+                            prepared.model.term_names().enumerate().map(|(i, name)| {
+                                series(&term_label(name), &|s| s.energy.terms.get(i))
+                            }),
+                        )
+                        .collect(),
+                };
             let path = out_dir.join("energy.png");
             write_png(&path, &energy)?;
             written.files.push(path);
@@ -642,27 +662,36 @@ fn time_axis(method: Method, _h: &History<TermEnergies>) -> TimeAxis {
     }
 }
 
-/// `history.csv`: one row per sample.
-pub fn history_csv(h: &History<TermEnergies>) -> String {
-    let mut csv = String::from(
-        "iteration,time_s,E_S,E_B,E_A,E_a,E_V,E_total,kinetic_j,max_force_n,mean_force_n\n",
-    );
+/// A term's name with what it is, for plot legends: `E_B bending` for the paper's terms,
+/// the name alone for others.
+fn term_label(name: &str) -> String {
+    let what = match name {
+        "E_S" => " stretching",
+        "E_B" => " bending",
+        "E_A" => " global area",
+        "E_a" => " local area",
+        "E_V" => " volume",
+        _ => "",
+    };
+    format!("{name}{what}")
+}
+
+/// `history.csv`: one row per sample, a column per term of `model` (named by the term).
+pub fn history_csv(h: &History<TermEnergies>, model: &Model) -> String {
+    let mut csv = String::from("iteration,time_s,");
+    for name in model.term_names() {
+        let _ = write!(csv, "{name},");
+    }
+    csv.push_str("E_total,kinetic_j,max_force_n,mean_force_n\n");
     for s in &h.samples {
-        let e = s.energy.terms;
+        let _ = write!(csv, "{},{:e},", s.iter, s.time);
+        for e in s.energy.terms.as_slice() {
+            let _ = write!(csv, "{e:e},");
+        }
         let _ = writeln!(
             csv,
-            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
-            s.iter,
-            s.time,
-            e.e_s,
-            e.e_b,
-            e.e_area,
-            e.e_local,
-            e.e_v,
-            s.energy.total,
-            s.kinetic,
-            s.max_force,
-            s.mean_force
+            "{:e},{:e},{:e},{:e}",
+            s.energy.total, s.kinetic, s.max_force, s.mean_force
         );
     }
     csv

@@ -146,6 +146,40 @@ pub struct ModelSpec {
     /// V0, target volume (m^3); a healthy RBC (Evans & Fung): 94e-18.
     #[serde(rename = "V0")]
     pub v0: f64,
+    /// How the terms are evaluated: `auto` (the default: the fused kernel for the paper's
+    /// terms), `reference` (every term by its reference implementation) or `fused`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backend: Option<String>,
+}
+
+/// The relative size of the start's symmetry-breaking perturbation when a scene gives
+/// none (of the mesh radius).
+pub const DEFAULT_PERTURBATION: f64 = 1e-3;
+
+/// The seed of that perturbation when a scene gives none.
+pub const DEFAULT_SEED: u64 = 1;
+
+impl ModelSpec {
+    /// The backend, `auto` when the scene names none.
+    pub fn backend(&self) -> erythro_energy::Backend {
+        self.backend
+            .as_deref()
+            .and_then(|b| b.parse().ok())
+            .unwrap_or_default()
+    }
+}
+
+impl MethodSpec {
+    /// The relative size of the start's perturbation ([`DEFAULT_PERTURBATION`] unless
+    /// given).
+    pub fn perturbation(&self) -> f64 {
+        self.perturbation.unwrap_or(DEFAULT_PERTURBATION)
+    }
+
+    /// The perturbation's seed ([`DEFAULT_SEED`] unless given).
+    pub fn seed(&self) -> u64 {
+        self.seed.unwrap_or(DEFAULT_SEED)
+    }
 }
 
 /// The integrator or minimiser and its parameters.
@@ -293,6 +327,11 @@ impl Scene {
                     "a modulus must be finite and >= 0 (0 switches the term off)",
                 ));
             }
+        }
+        if let Some(b) = &m.backend
+            && let Err(reason) = b.parse::<erythro_energy::Backend>()
+        {
+            return Err(bad("model.backend", b, &reason));
         }
         if !m.v0.is_finite() || m.v0 <= 0.0 {
             return Err(bad(

@@ -17,9 +17,8 @@ use erythro::mesh::{
     generate::{geodesic, uniform_sphere},
     measure,
 };
-use std::path::PathBuf;
 
-const R: f64 = 3.27e-6;
+use erythro_testkit::R;
 
 fn heavy(name: &str) -> bool {
     if cfg!(debug_assertions) {
@@ -29,28 +28,13 @@ fn heavy(name: &str) -> bool {
     true
 }
 
+/// The oracle's 774-node sphere, from its golden copy in erythro-energy's test data (the
+/// same numbers as `../shared/reference/oracle/fib774`, which `oracle.rs` checks).
 fn fib774() -> Option<TriMesh> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/oracle/fib774");
-    let read = |name: &str| std::fs::read_to_string(dir.join(name)).ok();
-    let (Some(nodes), Some(faces)) = (read("nodes.txt"), read("faces.txt")) else {
-        println!("{} absent: skipping", dir.display());
-        return None;
-    };
-    let rows = |text: &str| -> Vec<Vec<f64>> {
-        text.lines()
-            .filter(|l| !l.trim().is_empty())
-            .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
-            .collect()
-    };
-    let x = rows(&nodes)
-        .iter()
-        .map(|r| Point3::new(r[0], r[1], r[2]))
-        .collect();
-    let f = rows(&faces)
-        .iter()
-        .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
-        .collect();
-    Some(TriMesh::new(x, f).expect("the oracle mesh is valid"))
+    let dir =
+        erythro_testkit::workspace_root().join("crates/erythro-energy/tests/data/oracle/fib774");
+    let dir = erythro_testkit::require_data(dir)?;
+    Some(erythro_testkit::read_nodes_faces(dir).expect("the oracle mesh is valid"))
 }
 
 fn relax(

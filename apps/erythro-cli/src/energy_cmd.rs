@@ -1,7 +1,7 @@
 //! `erythro energy`: the membrane energies and forces of a mesh under the paper's model.
 
 use anyhow::{Context, bail};
-use erythro_energy::{Model, Moduli, Status};
+use erythro_energy::{Backend, Model, Moduli, Status};
 use erythro_mesh::nalgebra::Vector3;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -19,6 +19,10 @@ pub struct EnergyArgs {
     /// target volume `V0` (m^3), e.g. `--set K_B=2e-11 K_V=0`. A modulus of 0 removes its term.
     #[arg(long = "set", value_name = "KEY=VALUE", num_args = 1.., action = clap::ArgAction::Append)]
     pub set: Vec<String>,
+    /// How the terms are evaluated: `auto` (the fused kernel for the paper's terms),
+    /// `reference` (every term by its reference implementation) or `fused`.
+    #[arg(long, value_name = "NAME", default_value = "auto")]
+    pub backend: Backend,
     /// Print the numbers as one JSON object (SI units).
     #[arg(long)]
     pub json: bool,
@@ -33,6 +37,8 @@ pub struct EnergyReport {
     /// Per-term and total energies, flattened into the JSON as `E_S` ... `E_total`.
     #[serde(flatten)]
     pub energy: erythro::form::EnergyTerms,
+    /// The backend that evaluated the terms.
+    pub backend: String,
     /// Surface area (m^2).
     pub area_m2: f64,
     /// Enclosed volume (m^3).
@@ -81,6 +87,7 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
             Model::with_reference(&mesh, &reference, moduli)
         }
     }
+    .and_then(|m| m.with_backend(args.backend))
     .with_context(|| format!("cannot build the energy model of {}", args.mesh.display()))?;
 
     let x = mesh.positions();
@@ -92,7 +99,8 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let max_force = grad.iter().map(|g| g.norm()).fold(0.0, f64::max);
     let e = ev.energies;
     let report = EnergyReport {
-        energy: e.into(),
+        energy: erythro::form::EnergyTerms::new(&model, &e),
+        backend: args.backend.name().to_owned(),
         area_m2: mesh.area(),
         volume_m3: mesh.volume(),
         max_force_n: max_force,
@@ -104,7 +112,10 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         for term in model.terms() {
             g.fill(Vector3::zeros());
             check_status(term.accumulate_gradient(x, &mut g, &mut ws), &args.mesh)?;
-            let name = format!("F_{}", &term.name()[2..]);
+            let name = match term.name().strip_prefix("E_") {
+                Some(rest) => format!("F_{rest}"),
+                None => format!("F_{}", term.name()),
+            };
             columns.push((name, g.iter().map(|v| v.norm()).collect()));
         }
         write_forces(path, &grad, &columns)
@@ -122,7 +133,7 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
             n,
             mesh.n_faces()
         )?;
-        for (name, value) in e.named() {
+        for (name, value) in model.named(&e) {
             writeln!(stdout, "{name:<9} {value:.9e} J")?;
         }
         writeln!(stdout, "E_total   {:.9e} J", report.energy.e_total)?;

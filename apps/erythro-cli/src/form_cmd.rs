@@ -27,6 +27,10 @@ pub struct FormArgs {
     /// Unit of the `--mesh` file's coordinates: m, mm or um.
     #[arg(long, requires = "mesh")]
     pub unit: Option<String>,
+    /// Shortcut for `--set model.backend=NAME`: `auto` (the fused kernel for the paper's
+    /// terms), `reference` (every term by its reference implementation) or `fused`.
+    #[arg(long, value_name = "NAME")]
+    pub backend: Option<String>,
     /// Output folder.
     #[arg(long, default_value = "erythro-out")]
     pub out: PathBuf,
@@ -43,6 +47,9 @@ pub fn scene_of(args: &FormArgs) -> anyhow::Result<Scene> {
     let mut set = args.set.clone();
     if let Some(m) = &args.method {
         set.push(format!("method.name={m}"));
+    }
+    if let Some(b) = &args.backend {
+        set.push(format!("model.backend={b}"));
     }
     if let Some(mesh) = &args.mesh {
         set.push("mesh.kind=file".into());

@@ -16,12 +16,10 @@ fn erythro(args: &[&str]) -> (i32, String, String) {
     )
 }
 
+/// A fixture of `../shared/fixtures/comsol`; `None` (skipped, or a failure under CI) when
+/// that directory is absent.
 fn fixture(name: &str) -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/fixtures/comsol");
-    if !dir.exists() {
-        println!("skipping: {} is absent", dir.display());
-        return None;
-    }
+    let dir = erythro_testkit::require_data(erythro_testkit::shared_path("fixtures/comsol"))?;
     Some(dir.join(name))
 }
 

@@ -2,9 +2,9 @@
 
 use std::path::PathBuf;
 
+/// `../shared/reference/oracle`; `None` (skipped, or a failure under CI) when absent.
 fn oracle() -> Option<PathBuf> {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/oracle");
-    d.is_dir().then_some(d)
+    erythro_testkit::require_data(erythro_testkit::shared_path("reference/oracle"))
 }
 
 fn run(args: &[&str]) -> anyhow::Result<String> {
@@ -48,7 +48,6 @@ fn assert_matches(cli: &serde_json::Value, oracle: &serde_json::Value) {
 #[test]
 fn json_matches_the_oracle_sphere_and_perturbed_cases() {
     let Some(dir) = oracle() else {
-        eprintln!("skipping: ../shared/reference/oracle is absent");
         return;
     };
     for case in ["fib774", "ico642"] {
@@ -75,7 +74,6 @@ fn json_matches_the_oracle_sphere_and_perturbed_cases() {
 #[test]
 fn forces_csv_has_total_and_per_term_columns() {
     let Some(dir) = oracle() else {
-        eprintln!("skipping: ../shared/reference/oracle is absent");
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -97,12 +95,7 @@ fn forces_csv_has_total_and_per_term_columns() {
         .map(|l| l.split(',').map(|w| w.parse().unwrap()).collect())
         .collect();
     assert_eq!(rows.len(), 774);
-    let reference = std::fs::read_to_string(case.join("perturbed_forces.txt")).unwrap();
-    let reference: Vec<Vec<f64>> = reference
-        .lines()
-        .filter(|l| !l.starts_with('#'))
-        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
-        .collect();
+    let reference = erythro_testkit::read_rows(case.join("perturbed_forces.txt")).unwrap();
     let f_max = reference
         .iter()
         .map(|r| (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt())
@@ -112,14 +105,8 @@ fn forces_csv_has_total_and_per_term_columns() {
             assert!((row[c] - r[c]).abs() <= 1e-9 * f_max);
         }
     }
-    let bending = std::fs::read_to_string(case.join("perturbed_forces_E_B.txt")).unwrap();
-    let first: Vec<f64> = bending
-        .lines()
-        .find(|l| !l.starts_with('#'))
-        .unwrap()
-        .split_whitespace()
-        .map(|w| w.parse().unwrap())
-        .collect();
+    let bending = erythro_testkit::read_rows(case.join("perturbed_forces_E_B.txt")).unwrap();
+    let first = &bending[0];
     let norm = (first[0] * first[0] + first[1] * first[1] + first[2] * first[2]).sqrt();
     assert!((rows[0][4] - norm).abs() <= 1e-9 * norm);
     let leftovers: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
@@ -129,7 +116,6 @@ fn forces_csv_has_total_and_per_term_columns() {
 #[test]
 fn set_changes_moduli_and_bad_keys_fail() {
     let Some(dir) = oracle() else {
-        eprintln!("skipping: ../shared/reference/oracle is absent");
         return;
     };
     let sphere = dir.join("ico642/sphere.ply");
@@ -138,7 +124,8 @@ fn set_changes_moduli_and_bad_keys_fail() {
     let doubled = json(&run(&[s, "--set", "K_B=2e-11", "K_V=0", "--json"]).unwrap());
     let ratio = doubled["E_B"].as_f64().unwrap() / base["E_B"].as_f64().unwrap();
     assert!((ratio - 2.0).abs() < 1e-12);
-    assert_eq!(doubled["E_V"].as_f64().unwrap(), 0.0);
+    // A term switched off is not in the model, so not in the report.
+    assert!(doubled.get("E_V").is_none(), "{doubled}");
     let v0 = json(&run(&[s, "--set", "V0=1.4e-16", "--json"]).unwrap());
     assert!(v0["E_V"].as_f64().unwrap() < base["E_V"].as_f64().unwrap());
 
@@ -159,7 +146,6 @@ fn missing_mesh_and_mismatched_reference_fail_cleanly() {
     let err = format!("{:#}", run(&[missing.to_str().unwrap()]).unwrap_err());
     assert!(err.contains("nope.ply"), "{err}");
     let Some(dir) = oracle() else {
-        eprintln!("skipping the reference check: ../shared/reference/oracle is absent");
         return;
     };
     let csv = tmp.path().join("f.csv");

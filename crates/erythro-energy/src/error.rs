@@ -49,4 +49,42 @@ pub enum EnergyError {
         /// Its area (m^2).
         area: f64,
     },
+    /// A reference state made for another mesh.
+    #[error("the reference state has {got} {what} but the mesh has {expected}")]
+    ReferenceSize {
+        /// What was counted (`edges`, `faces`).
+        what: &'static str,
+        /// The mesh's count.
+        expected: usize,
+        /// The reference state's count.
+        got: usize,
+    },
+    /// Two terms of one model have the same name, so their reports would clash.
+    #[error("the model already has a term named {name:?}: term names must be unique")]
+    DuplicateTerm {
+        /// The name.
+        name: String,
+    },
+    /// More terms than a model holds.
+    #[error("a model holds at most {max} terms")]
+    TooManyTerms {
+        /// [`crate::MAX_TERMS`].
+        max: usize,
+    },
+    /// The fused backend was asked for, but a term has no fused twin.
+    #[error(
+        "backend fused: the term {name:?} has no fused implementation (use backend auto or reference)"
+    )]
+    NotFused {
+        /// The term's name.
+        name: String,
+    },
+    /// An instruction set this CPU does not have was asked for.
+    #[error("instruction set {name} is not available on this CPU (available: {available})")]
+    IsaUnavailable {
+        /// The instruction set asked for.
+        name: &'static str,
+        /// Those the CPU has, comma-separated.
+        available: String,
+    },
 }

@@ -1,13 +1,15 @@
-//! The paper's membrane energy of the red blood cell and its analytic forces.
+//! The membrane energy of the red blood cell and its analytic forces, as an open list of
+//! terms.
 //!
-//! Five terms (Eqs 1-12 of the paper, SI units throughout): stretching E_S of the edge
-//! springs, bending E_B of the hinges, the global and local area penalties E_A and E_a,
-//! and the volume penalty E_V by the paper's prism construction. A [`Model`] holds the
-//! enabled terms (modulus > 0) with the precomputed topology and reference state, and
-//! evaluates them together in one fused pass that shares the face normals and areas; each
-//! term is also an [`Energy`] of its own. Evaluations allocate nothing (scratch memory
-//! lives in a [`Workspace`]) and never fail: problems come back as a [`Status`]. Forces
-//! are `F = -grad`.
+//! The paper's five terms (Eqs 1-12, SI units throughout) are stretching E_S of the edge
+//! springs, bending E_B of the hinges, the global and local area penalties E_A and E_a, and
+//! the volume penalty E_V by the paper's prism construction. Each has a readable reference
+//! implementation in [`terms`]; the fused kernel evaluates them together in one pass that
+//! shares the face normals and areas, their fast twin. A [`Model`] is a list of terms over
+//! one mesh: the paper's, built from [`Moduli`], and any other type that implements
+//! [`Energy`] ([`Model::with_term`]). Its [`Backend`] says which implementation runs.
+//! Evaluations allocate nothing (scratch memory lives in a [`Workspace`]) and never fail:
+//! problems come back as a [`Status`]. Forces are `F = -grad`.
 //!
 //! ```
 //! use erythro_energy::{Model, Moduli, Status};
@@ -30,7 +32,9 @@
 //! // Neighbouring outward normals meet at 70.53 deg: n1.n2 = 1/3, (1 - c)/(1 + c) = 1/2.
 //! let l = r * 2f64.sqrt();
 //! let e_b = 0.5 * 1e-11 * 12.0 * l * 0.5;
-//! assert!((ev.energies.e_b - e_b).abs() < 1e-12 * e_b);
+//! let (name, value) = model.named(&ev.energies).nth(1).unwrap();
+//! assert_eq!(name, "E_B");
+//! assert!((value - e_b).abs() < 1e-12 * e_b);
 //! // Forces on the symmetric octahedron point radially.
 //! let f0 = -grad[0];
 //! assert!(f0.y.abs() < 1e-9 * f0.x.abs() && f0.z.abs() < 1e-9 * f0.x.abs());
@@ -46,11 +50,9 @@ mod status;
 pub mod terms;
 
 pub use error::EnergyError;
-pub use kernel::{DEGENERATE_SIN2, FOLD_TOLERANCE, Workspace};
-#[doc(hidden)]
-pub use kernel::{active_isa, force_avx2, force_baseline};
-pub use model::{Model, PARALLEL_THRESHOLD, Parallelism};
+pub use kernel::{DEGENERATE_SIN2, FOLD_TOLERANCE};
+pub use model::{Backend, Isa, Model, PARALLEL_THRESHOLD, Parallelism};
 pub use moduli::Moduli;
 pub use reference::ReferenceState;
-pub use status::{Evaluation, Status, TermEnergies};
-pub use terms::{Bending, Energy, GlobalArea, LocalArea, Stretching, Volume};
+pub use status::{Evaluation, MAX_TERMS, Status, TermEnergies};
+pub use terms::{Bending, Energy, GlobalArea, LocalArea, Stretching, Volume, Workspace};

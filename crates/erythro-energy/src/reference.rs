@@ -1,5 +1,6 @@
 //! The reference (rest) state of the membrane: rest lengths and rest areas.
 
+use crate::error::EnergyError;
 use erythro_mesh::TriMesh;
 
 /// Reference state computed once from a reference mesh (by default the initial sphere).
@@ -45,5 +46,27 @@ impl ReferenceState {
     /// Total rest area A0 = sum of A_n0 (m^2).
     pub fn area(&self) -> f64 {
         self.area
+    }
+
+    /// Checks that the state has one rest length per edge of a mesh with `n_edges` edges.
+    pub(crate) fn check_edges(&self, n_edges: usize) -> Result<(), EnergyError> {
+        check_len("edges", n_edges, self.edge_lengths.len())
+    }
+
+    /// Checks that the state has one rest area per face of a mesh with `n_faces` faces.
+    pub(crate) fn check_faces(&self, n_faces: usize) -> Result<(), EnergyError> {
+        check_len("faces", n_faces, self.face_areas.len())
+    }
+}
+
+fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), EnergyError> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(EnergyError::ReferenceSize {
+            what,
+            expected,
+            got,
+        })
     }
 }

@@ -1,35 +1,63 @@
 //! What one evaluation returns: per-term energies and a status.
 
-/// Per-term energies (J).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// The most terms a [`crate::Model`] holds: the capacity of [`TermEnergies`], which stays
+/// `Copy` and allocation-free so that every history row can keep one.
+pub const MAX_TERMS: usize = 16;
+
+/// Per-term energies (J), in the order of the model's terms ([`crate::Model::terms`]).
+///
+/// The names are the model's ([`crate::Model::term_names`], [`crate::Model::named`]); this
+/// type holds only the numbers, so that it is `Copy` and costs no allocation.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TermEnergies {
-    /// Stretching energy E_S (J), Eq 1.
-    pub e_s: f64,
-    /// Bending energy E_B (J), Eq 5.
-    pub e_b: f64,
-    /// Global area energy E_A (J), Eq 7.
-    pub e_area: f64,
-    /// Local area energy E_a (J), Eq 8.
-    pub e_local: f64,
-    /// Volume energy E_V (J), Eq 10.
-    pub e_v: f64,
+    len: u8,
+    values: [f64; MAX_TERMS],
+}
+
+impl Default for TermEnergies {
+    fn default() -> Self {
+        Self::zeros(0)
+    }
 }
 
 impl TermEnergies {
-    /// Total energy E_S + E_B + E_A + E_a + E_V (J).
-    pub fn total(&self) -> f64 {
-        self.e_s + self.e_b + self.e_area + self.e_local + self.e_v
+    /// `n` energies of 0 J. Panics when `n` exceeds [`MAX_TERMS`].
+    pub fn zeros(n: usize) -> Self {
+        assert!(n <= MAX_TERMS, "at most {MAX_TERMS} energy terms, not {n}");
+        Self {
+            len: n as u8,
+            values: [0.0; MAX_TERMS],
+        }
     }
 
-    /// The energies with the paper's names, in the order S, B, A, a, V.
-    pub fn named(&self) -> [(&'static str, f64); 5] {
-        [
-            ("E_S", self.e_s),
-            ("E_B", self.e_b),
-            ("E_A", self.e_area),
-            ("E_a", self.e_local),
-            ("E_V", self.e_v),
-        ]
+    /// Total energy, the sum of the terms (J).
+    pub fn total(&self) -> f64 {
+        self.as_slice().iter().sum()
+    }
+
+    /// The energies (J), in term order.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values[..self.len as usize]
+    }
+
+    /// The energies (J), in term order, to write into.
+    pub fn as_mut_slice(&mut self) -> &mut [f64] {
+        &mut self.values[..self.len as usize]
+    }
+
+    /// Number of terms.
+    pub fn len(&self) -> usize {
+        self.len as usize
+    }
+
+    /// `true` for a model without terms.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The energy of term `i` (J). Panics when `i` is out of range.
+    pub fn get(&self, i: usize) -> f64 {
+        self.as_slice()[i]
     }
 }
 
@@ -64,12 +92,17 @@ impl Status {
     pub fn is_ok(&self) -> bool {
         matches!(self, Status::Ok)
     }
+
+    /// The first of two statuses that is not `Ok` (`self` when both are).
+    pub fn and(self, other: Status) -> Status {
+        if self.is_ok() { other } else { self }
+    }
 }
 
 /// Result of one evaluation of a [`crate::Model`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Evaluation {
-    /// Per-term energies (J); disabled terms are `0`.
+    /// Per-term energies (J), in the model's term order.
     pub energies: TermEnergies,
     /// Whether the numbers are valid.
     pub status: Status,

@@ -140,24 +140,26 @@ fn check_fused_equals_sum(model: &Model, x: &[Point3<f64>]) {
     assert_eq!(ev.status, Status::Ok);
     let mut sum = vec![Vector3::zeros(); x.len()];
     let mut e_sum = 0.0;
-    for ((name, e), term) in ev.energies.named().into_iter().zip(model.terms()) {
+    // The terms are the reference implementations, the model runs the fused kernel: they
+    // agree to the parity tolerance (`tests/parity.rs`).
+    for ((name, e), term) in model.named(&ev.energies).zip(model.terms()) {
         assert_eq!(term.name(), name);
         let (te, st) = term.energy_and_accumulate_gradient(x, &mut sum, &mut ws);
         assert_eq!(st, Status::Ok);
-        assert!((te - e).abs() <= 1e-13 * e.abs(), "{name}");
+        assert!((te - e).abs() <= 1e-11 * e.abs(), "{name}");
         e_sum += te;
     }
-    assert!((e_sum - ev.energies.total()).abs() <= 1e-13 * e_sum);
+    assert!((e_sum - ev.energies.total()).abs() <= 1e-11 * e_sum);
     let err = g
         .iter()
         .zip(&sum)
         .map(|(a, b)| (a - b).norm())
         .fold(0.0, f64::max);
-    assert!(err <= 1e-13 * max_norm(&g));
+    assert!(err <= 1e-11 * max_norm(&g));
     // Energy-only and gradient-only agree with the combined call.
     let e_only = model.energy(x, &mut ws);
     assert_eq!(e_only.status, Status::Ok);
-    for (a, b) in e_only.energies.named().iter().zip(ev.energies.named()) {
+    for (a, b) in model.named(&e_only.energies).zip(model.named(&ev.energies)) {
         assert!((a.1 - b.1).abs() <= 1e-14 * b.1.abs(), "{}", a.0);
     }
     let mut g2 = vec![Vector3::new(1.0, 1.0, 1.0); x.len()];
@@ -178,8 +180,8 @@ fn disabled_terms_are_not_built() {
     assert_eq!(names, ["E_S", "E_A", "E_a"]);
     let x = perturbed(&mesh, 0.03 * R, 5);
     let ev = model.energy(&x, &mut model.workspace());
-    assert_eq!((ev.energies.e_b, ev.energies.e_v), (0.0, 0.0));
-    assert!(ev.energies.e_s > 0.0 && ev.energies.e_area > 0.0);
+    assert_eq!(ev.energies.len(), 3);
+    assert!(ev.energies.as_slice().iter().all(|&e| e > 0.0));
 }
 
 #[test]
@@ -191,7 +193,7 @@ fn energies_are_invariant_under_rigid_motion() {
     let moved: Vec<_> = x.iter().map(|p| rot * p + shift).collect();
     let a = model.energy(&x, &mut ws).energies;
     let b = model.energy(&moved, &mut ws).energies;
-    for (ea, eb) in a.named().iter().zip(b.named()) {
+    for (ea, eb) in model.named(&a).zip(model.named(&b)) {
         assert!(
             (ea.1 - eb.1).abs() <= 1e-9 * ea.1.abs(),
             "{}: {:e} vs {:e}",
@@ -294,7 +296,7 @@ fn serial_and_parallel_agree() {
     let a = serial.energy_and_gradient_into(&x, &mut g_s, &mut ws_s);
     let b = parallel.energy_and_gradient_into(&x, &mut g_p, &mut ws_p);
     assert_eq!((a.status, b.status), (Status::Ok, Status::Ok));
-    for (ea, eb) in a.energies.named().iter().zip(b.energies.named()) {
+    for (ea, eb) in serial.named(&a.energies).zip(serial.named(&b.energies)) {
         assert!((ea.1 - eb.1).abs() <= 1e-12 * ea.1.abs(), "{}", ea.0);
     }
     let err = max_diff(&g_s, &g_p);
@@ -470,7 +472,7 @@ fn reference_must_share_connectivity() {
     let model = Model::with_reference(&a, &scaled, Moduli::paper()).unwrap();
     let ev = model.energy(a.positions(), &mut model.workspace());
     assert!(
-        ev.energies.e_s > 0.0,
+        ev.energies.get(0) > 0.0,
         "a smaller mesh than its reference is stretched"
     );
 }

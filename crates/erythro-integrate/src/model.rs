@@ -5,7 +5,7 @@ use erythro_energy::{Evaluation, Model, Status, TermEnergies, Workspace};
 use nalgebra::{Point3, Vector3};
 
 /// A [`Model`] with its scratch [`Workspace`], seen as a [`Problem`] whose terms are the
-/// paper's five energies.
+/// model's terms, in the model's order.
 ///
 /// A [`Status`] other than `Ok` (folded hinge, degenerate face, non-finite numbers) becomes
 /// an [`EvalFailure`], which the methods answer by backing off or stopping with an error.
@@ -93,25 +93,10 @@ impl Problem for ModelProblem<'_> {
         Some(&self.edges)
     }
 
-    /// The global area term's gradient direction u = grad A / |grad A| and its stiffness
-    /// K_A |grad A|^2 / A0 (N/m), the rank-one part of that term's Hessian. From the term
-    /// alone: with g = dE_A/dx = K_A (A - A0)/A0 grad A and E_A = 1/2 K_A A0 ((A - A0)/A0)^2,
-    /// |g|^2 / (2 E_A) = K_A |grad A|^2 / A0. `None` without the term or at A = A0.
+    /// The model's global stiff mode ([`Model::global_mode_into`]): the direction and the
+    /// stiffness of the rank-one part of its global-penalty term's Hessian (the paper's
+    /// E_A, Eq 7).
     fn global_mode_into(&mut self, x: &[Point3<f64>], mode: &mut [Vector3<f64>]) -> Option<f64> {
-        let term = self.model.term("E_A")?;
-        mode.fill(Vector3::zeros());
-        let (e, status) = term.energy_and_accumulate_gradient(x, mode, &mut self.ws);
-        if !(status.is_ok() && e > 0.0 && e.is_finite()) {
-            return None;
-        }
-        let gg: f64 = mode.iter().map(|v| v.norm_squared()).sum();
-        if !(gg > 0.0 && gg.is_finite()) {
-            return None;
-        }
-        let inv = 1.0 / gg.sqrt();
-        for v in mode.iter_mut() {
-            *v *= inv;
-        }
-        Some(gg / (2.0 * e))
+        self.model.global_mode_into(x, mode, &mut self.ws)
     }
 }

@@ -7,50 +7,7 @@ use erythro_integrate::{
     IntegrateError, Lbfgs, Method, MethodSettings, Problem, SaddleCheck, Stop, StopCriteria,
     TimeStep, as_flat,
 };
-
-/// Node i on an anisotropic spring to the origin: E = 1/2 sum_i k_i |x_i|^2 with k_i from
-/// `k_min` to `k_max` (N/m). Fails (like a tangled mesh) beyond `limit` metres.
-struct Bowl {
-    k: Vec<f64>,
-    limit: f64,
-}
-
-impl Bowl {
-    fn new(n: usize, k_min: f64, k_max: f64) -> Self {
-        let k = (0..n)
-            .map(|i| k_min + (k_max - k_min) * i as f64 / (n - 1) as f64)
-            .collect();
-        Self { k, limit: 1.0 }
-    }
-}
-
-impl Problem for Bowl {
-    type Terms = ();
-    fn n_vertices(&self) -> usize {
-        self.k.len()
-    }
-    fn gradient_into(
-        &mut self,
-        x: &[Point3<f64>],
-        g: &mut [Vector3<f64>],
-    ) -> Result<(), EvalFailure> {
-        for ((g, x), k) in g.iter_mut().zip(x).zip(&self.k) {
-            if x.coords.norm() > self.limit {
-                return Err(EvalFailure::NonFinite);
-            }
-            *g = x.coords * *k;
-        }
-        Ok(())
-    }
-    fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<()>, EvalFailure> {
-        let total = x
-            .iter()
-            .zip(&self.k)
-            .map(|(x, k)| 0.5 * k * x.coords.norm_squared())
-            .sum();
-        Ok(Energy { total, terms: () })
-    }
-}
+use erythro_testkit::Bowl;
 
 fn start(n: usize) -> Vec<Point3<f64>> {
     (0..n)

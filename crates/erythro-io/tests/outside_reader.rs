@@ -5,7 +5,7 @@
 //! Which reader checks what: PLY (binary, ASCII), STL (binary, ASCII), OBJ and OFF by both
 //! meshio and trimesh; VTK, VTU and Tecplot by meshio. COMSOL `.mphtxt` has no outside
 //! reader (meshio has none); it is checked by erythro's own reader in `roundtrip.rs`.
-//! Without python3 or the packages the test prints that it skips, except on CI (`CI` set),
+//! Without python3 or the packages the test prints that it skips, except on CI (`CI=true`),
 //! where it fails so that a broken install cannot pass unnoticed.
 
 mod common;
@@ -31,10 +31,7 @@ const CASES: &[(&str, Encoding, &[&str])] = &[
 ];
 
 fn skip_or_fail(reason: &str) {
-    if std::env::var_os("CI").is_some() {
-        panic!("outside readers are required on CI: {reason}");
-    }
-    println!("skipping the outside-reader test: {reason}");
+    erythro_testkit::skip_or_fail(format_args!("outside readers: {reason}"));
 }
 
 fn floats(v: &Value) -> Vec<f64> {

@@ -14,24 +14,12 @@ fn file(name: &str, bytes: &[u8]) -> (tempfile::TempDir, PathBuf) {
     (dir, path)
 }
 
-const OCTA_V: [[f64; 3]; 6] = [
-    [1.0, 0.0, 0.0],
-    [-1.0, 0.0, 0.0],
-    [0.0, 1.0, 0.0],
-    [0.0, -1.0, 0.0],
-    [0.0, 0.0, 1.0],
-    [0.0, 0.0, -1.0],
-];
-const OCTA_F: [[u32; 3]; 8] = [
-    [0, 2, 4],
-    [2, 1, 4],
-    [1, 3, 4],
-    [3, 0, 4],
-    [2, 0, 5],
-    [1, 2, 5],
-    [3, 1, 5],
-    [0, 3, 5],
-];
+/// The unit octahedron (erythro-testkit's) as plain arrays, to write in other tools' forms.
+fn octa() -> ([[f64; 3]; 6], [[u32; 3]; 8]) {
+    let (p, f) = erythro_testkit::octahedron_parts(1.0);
+    let v = p.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>();
+    (v.try_into().unwrap(), f.try_into().unwrap())
+}
 
 fn is_octahedron(mesh: &erythro_mesh::TriMesh) {
     assert_eq!((mesh.n_vertices(), mesh.n_faces()), (6, 8));
@@ -44,13 +32,14 @@ fn is_octahedron(mesh: &erythro_mesh::TriMesh) {
 
 #[test]
 fn obj_corner_forms_negative_indices_and_inward_faces() {
+    let (octa_v, octa_f) = octa();
     let mut text = String::from("# a comment\nmtllib x.mtl\no octa\n");
-    for v in OCTA_V {
+    for v in octa_v {
         text += &format!("v {} {} {}\n", v[0], v[1], v[2]);
     }
     text += "vn 0 0 1\nvt 0 0\ng all\nusemtl red\n";
     // Faces given inward (reversed), in every corner form, some with negative indices.
-    for (k, f) in OCTA_F.iter().enumerate() {
+    for (k, f) in octa_f.iter().enumerate() {
         let [a, b, c] = [f[0] + 1, f[2] + 1, f[1] + 1];
         text += &match k % 4 {
             0 => format!("f {a} {b} {c}\n"),
@@ -62,16 +51,17 @@ fn obj_corner_forms_negative_indices_and_inward_faces() {
     let (_d, path) = file("o.obj", text.as_bytes());
     let mesh = read_mesh(&path).unwrap();
     is_octahedron(&mesh); // re-oriented outward
-    assert_eq!(mesh.faces()[0], OCTA_F[0]);
+    assert_eq!(mesh.faces()[0], octa_f[0]);
 }
 
 #[test]
 fn off_counts_on_the_keyword_line_and_colours() {
+    let (octa_v, octa_f) = octa();
     let mut text = String::from("OFF 6 8 12 # counts here\n");
-    for v in OCTA_V {
+    for v in octa_v {
         text += &format!("{} {} {}\n", v[0], v[1], v[2]);
     }
-    for f in OCTA_F {
+    for f in octa_f {
         text += &format!("3 {} {} {} 255 0 0\n", f[0], f[1], f[2]);
     }
     let (_d, path) = file("o.off", text.as_bytes());
@@ -80,25 +70,26 @@ fn off_counts_on_the_keyword_line_and_colours() {
 
 #[test]
 fn ply_float_coordinates_uint_lists_and_big_endian() {
+    let (octa_v, octa_f) = octa();
     let mut text = String::from(
         "ply\nformat ascii 1.0\ncomment other tool\nelement vertex 6\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nelement face 8\nproperty list uchar uint vertex_index\nend_header\n",
     );
-    for v in OCTA_V {
+    for v in octa_v {
         text += &format!("{} {} {} 7\n", v[0], v[1], v[2]);
     }
-    for f in OCTA_F {
+    for f in octa_f {
         text += &format!("3 {} {} {}\n", f[0], f[1], f[2]);
     }
     let (_d, path) = file("a.ply", text.as_bytes());
     is_octahedron(&read_mesh(&path).unwrap());
 
     let mut bin = b"ply\nformat binary_big_endian 1.0\nelement vertex 6\nproperty double x\nproperty double y\nproperty double z\nelement face 8\nproperty list uchar int vertex_indices\nend_header\n".to_vec();
-    for v in OCTA_V {
+    for v in octa_v {
         for c in v {
             bin.extend_from_slice(&c.to_be_bytes());
         }
     }
-    for f in OCTA_F {
+    for f in octa_f {
         bin.push(3);
         for i in f {
             bin.extend_from_slice(&(i as i32).to_be_bytes());
@@ -122,9 +113,10 @@ fn ascii_stl(corners: &[[f64; 3]]) -> String {
 
 #[test]
 fn stl_welds_exact_and_nearly_equal_corners() {
-    let mut corners: Vec<[f64; 3]> = OCTA_F
+    let (octa_v, octa_f) = octa();
+    let mut corners: Vec<[f64; 3]> = octa_f
         .iter()
-        .flat_map(|f| f.map(|i| OCTA_V[i as usize]))
+        .flat_map(|f| f.map(|i| octa_v[i as usize]))
         .collect();
     let (_d, path) = file("exact.stl", ascii_stl(&corners).as_bytes());
     is_octahedron(&read_mesh(&path).unwrap());

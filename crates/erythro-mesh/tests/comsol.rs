@@ -5,14 +5,11 @@ use erythro_mesh::comsol::{
     ComsolError, LengthUnit, SurfaceOptions, parse, read_surface, write_surface,
 };
 use erythro_mesh::{MeshError, MeshOptions, TriMesh};
-use std::path::PathBuf;
 
+/// A fixture of `../shared/fixtures/comsol`; `None` (skipped, or a failure under CI) when
+/// that directory is absent.
 fn fixture(name: &str) -> Option<String> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/fixtures/comsol");
-    if !dir.exists() {
-        println!("skipping: {} is absent", dir.display());
-        return None;
-    }
+    let dir = erythro_testkit::require_data(erythro_testkit::shared_path("fixtures/comsol"))?;
     Some(std::fs::read_to_string(dir.join(name)).expect("fixture is readable"))
 }
 

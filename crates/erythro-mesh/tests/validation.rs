@@ -5,25 +5,7 @@ use erythro_mesh::{MeshError, MeshOptions, TriMesh};
 
 /// Octahedron of radius 1 m, outward.
 fn octahedron() -> (Vec<Point3<f64>>, Vec<[u32; 3]>) {
-    let p = vec![
-        Point3::new(1.0, 0.0, 0.0),
-        Point3::new(-1.0, 0.0, 0.0),
-        Point3::new(0.0, 1.0, 0.0),
-        Point3::new(0.0, -1.0, 0.0),
-        Point3::new(0.0, 0.0, 1.0),
-        Point3::new(0.0, 0.0, -1.0),
-    ];
-    let f = vec![
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
-    (p, f)
+    erythro_testkit::octahedron_parts(1.0)
 }
 
 fn tetrahedron(offset: f64, base: u32) -> (Vec<Point3<f64>>, Vec<[u32; 3]>) {

@@ -32,9 +32,10 @@
 //!
 //! The parallel path runs the same passes on contiguous block ranges.
 
+use crate::model::Isa as Choice;
 use crate::moduli::Moduli;
 use crate::reference::ReferenceState;
-use crate::status::{Evaluation, Status, TermEnergies};
+use crate::status::Status;
 use erythro_mesh::nalgebra::{Point3, Vector3};
 use erythro_mesh::{NO_FACE, TriMesh};
 use lanes::{Baseline, F8, Isa, W};
@@ -95,8 +96,7 @@ pub(crate) struct Prepared {
     /// Per vertex, its slots (the strip points and face corners at it, as offsets into the
     /// flat corner gradients), for pass 3.
     vertex: VertexSums,
-    /// The mesh edges `[a, b]` (a < b) in topology order, and the faces on their sides.
-    edges: Vec<[u32; 2]>,
+    /// The faces on the two sides of each mesh edge, in topology order.
     edge_faces: Vec<[u32; 2]>,
     pub hinge_of_edge: Vec<u32>,
     /// The longest edge of the reference mesh (m), for [`folded`].
@@ -254,17 +254,11 @@ impl Prepared {
             ghost,
             half_inv_a0,
             vertex,
-            edges: topo.edges().to_vec(),
             edge_faces: topo.edge_faces().to_vec(),
             hinge_of_edge,
             longest_rest_edge: reference.edge_lengths().iter().copied().fold(0.0, f64::max),
             reference,
         }
-    }
-
-    /// The mesh edges `[a, b]`, a < b, in topology order.
-    pub fn edges(&self) -> &[[u32; 2]] {
-        &self.edges
     }
 
     fn n_face_blocks(&self) -> usize {
@@ -339,12 +333,10 @@ struct FaceTmp {
     zsum: F8,
 }
 
-/// Scratch memory of an evaluation, sized for one model: reuse it, so that evaluations
-/// allocate nothing.
-///
-/// Made by [`crate::Model::workspace`]. A workspace of another size is resized on first use.
+/// Scratch memory of the fused kernel, sized for one layout; a workspace of another size
+/// is resized on first use.
 #[derive(Debug, Clone, Default)]
-pub struct Workspace {
+pub(crate) struct FusedWorkspace {
     /// Unit normals, zero on degenerate faces and ghosts: per strip block K x 3 rows, then
     /// per face block 3 rows.
     normals: Vec<F8>,
@@ -353,12 +345,14 @@ pub struct Workspace {
     /// The gradient (J/m) each strip point (3 P rows per strip block) and each face corner
     /// (9 rows per face block) receives.
     corners: Vec<F8>,
-    area: f64,
-    volume: f64,
+    /// Total area A (m^2) and prism volume V (m^3) of the last evaluation that needed the
+    /// faces.
+    pub area: f64,
+    pub volume: f64,
 }
 
-impl Workspace {
-    pub(crate) fn new(prep: &Prepared) -> Self {
+impl FusedWorkspace {
+    pub fn new(prep: &Prepared) -> Self {
         let mut ws = Self::default();
         ws.fit(prep);
         ws
@@ -371,16 +365,6 @@ impl Workspace {
             self.tmp = vec![FaceTmp::default(); prep.n_face_blocks()];
             self.corners = vec![F8::ZERO; prep.corner_rows()];
         }
-    }
-
-    /// Total area A (m^2) of the last evaluation that needed the faces (0 otherwise).
-    pub fn last_area(&self) -> f64 {
-        self.area
-    }
-
-    /// Prism volume V (m^3) of the last evaluation that needed the faces (0 otherwise).
-    pub fn last_volume(&self) -> f64 {
-        self.volume
     }
 }
 
@@ -981,52 +965,38 @@ pub(crate) enum GradMode {
     Accumulate,
 }
 
-/// Which instruction set the passes use: 0 the best the CPU has, 1 at most AVX2, 2 baseline.
-static ISA_LIMIT: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+/// The slots of the paper's terms in the energies [`evaluate`] returns.
+pub(crate) const E_S: usize = 0;
+pub(crate) const E_B: usize = 1;
+pub(crate) const E_A: usize = 2;
+pub(crate) const E_LOCAL: usize = 3;
+pub(crate) const E_V: usize = 4;
 
-/// Makes every later evaluation in this process use the portable passes (`true`) or the
-/// fastest the CPU has (`false`, the default), for tests and benchmarks that compare them.
-/// The vector passes use fused multiply-adds, refined estimates of 1/sqrt and 1/x, and
-/// another summation order, so the variants agree to round-off (about 1e-15 relative),
-/// not bit for bit.
-#[doc(hidden)]
-pub fn force_baseline(on: bool) {
-    ISA_LIMIT.store(if on { 2 } else { 0 }, std::sync::atomic::Ordering::Relaxed);
-}
-
-/// Makes every later evaluation use at most AVX2 (`true`), or the fastest the CPU has.
-#[doc(hidden)]
-pub fn force_avx2(on: bool) {
-    ISA_LIMIT.store(u8::from(on), std::sync::atomic::Ordering::Relaxed);
-}
-
-/// The instruction set that [`evaluate`] uses now: `"avx512"`, `"avx2"` or `"baseline"`.
-#[doc(hidden)]
-pub fn active_isa() -> &'static str {
-    let limit = ISA_LIMIT.load(std::sync::atomic::Ordering::Relaxed);
-    #[cfg(target_arch = "x86_64")]
-    {
-        if limit == 0 && lanes::Avx512::detect().is_some() {
-            return "avx512";
-        }
-        if limit <= 1 && lanes::Avx2::detect().is_some() {
-            return "avx2";
-        }
+/// `true` when this CPU can run the passes compiled for `isa`.
+pub(crate) fn has_isa(isa: Choice) -> bool {
+    match isa {
+        Choice::Auto | Choice::Portable => true,
+        #[cfg(target_arch = "x86_64")]
+        Choice::Avx512 => lanes::Avx512::detect().is_some(),
+        #[cfg(target_arch = "x86_64")]
+        Choice::Avx2 => lanes::Avx2::detect().is_some(),
+        #[cfg(not(target_arch = "x86_64"))]
+        _ => false,
     }
-    let _ = limit;
-    "baseline"
 }
 
-/// Evaluates the terms of `k` (a modulus of 0 switches its term off) at `x`. With `grad`,
-/// writes or adds dE/dx (J/m) into it.
+/// Evaluates the terms of `k` (a modulus of 0 switches its term off) at `x` on instruction
+/// set `isa` (one that [`has_isa`]; `Auto` is the fastest). With `grad`, writes or adds
+/// dE/dx (J/m) into it. Returns the energies (J) in the slots [`E_S`] ... [`E_V`].
 pub(crate) fn evaluate(
     prep: &Prepared,
     k: &Moduli,
     x: &[Point3<f64>],
     grad: Option<(&mut [Vector3<f64>], GradMode)>,
-    ws: &mut Workspace,
+    ws: &mut FusedWorkspace,
     parallel: bool,
-) -> Evaluation {
+    isa: Choice,
+) -> ([f64; 5], Status) {
     assert_eq!(
         x.len(),
         prep.n_vertices,
@@ -1052,7 +1022,7 @@ pub(crate) fn evaluate(
         ws,
         parallel,
     };
-    dispatch(args)
+    dispatch(args, isa)
 }
 
 /// The arguments of [`evaluate`], handed to one instantiation of [`evaluate_with`].
@@ -1061,19 +1031,18 @@ struct Args<'a, 'g> {
     k: &'a Moduli,
     x: &'a [Point3<f64>],
     grad: Option<(&'g mut [Vector3<f64>], GradMode)>,
-    ws: &'a mut Workspace,
+    ws: &'a mut FusedWorkspace,
     parallel: bool,
 }
 
-/// Runs [`evaluate_with`] on the best instruction set that the CPU has and [`ISA_LIMIT`]
-/// allows.
-fn dispatch(args: Args<'_, '_>) -> Evaluation {
+/// Runs [`evaluate_with`] on `isa`, or the fastest instruction set the CPU has for `Auto`
+/// (portable code when the CPU lacks the one asked for).
+fn dispatch(args: Args<'_, '_>, isa: Choice) -> ([f64; 5], Status) {
     #[cfg(target_arch = "x86_64")]
     {
-        let limit = ISA_LIMIT.load(std::sync::atomic::Ordering::Relaxed);
         // The closures are inlined into the target-feature functions of `vectorize`, so
         // that the whole kernel is compiled for that instruction set.
-        if limit == 0
+        if matches!(isa, Choice::Auto | Choice::Avx512)
             && let Some(isa) = lanes::Avx512::detect()
         {
             return isa.vectorize(
@@ -1081,7 +1050,7 @@ fn dispatch(args: Args<'_, '_>) -> Evaluation {
                 || evaluate_with(isa, args),
             );
         }
-        if limit <= 1
+        if matches!(isa, Choice::Auto | Choice::Avx2)
             && let Some(isa) = lanes::Avx2::detect()
         {
             return isa.vectorize(
@@ -1090,6 +1059,7 @@ fn dispatch(args: Args<'_, '_>) -> Evaluation {
             );
         }
     }
+    let _ = isa;
     evaluate_with(Baseline, args)
 }
 
@@ -1105,7 +1075,7 @@ fn task_pages(n: usize) -> usize {
 }
 
 #[inline(always)]
-fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
+fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> ([f64; 5], Status) {
     let Args {
         prep,
         k,
@@ -1171,20 +1141,20 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         ws.area = area;
         ws.volume = volume;
     }
-    let mut energies = TermEnergies::default();
+    let mut energies = [0.0; 5];
     let mut de_da = 0.0;
     let mut de_dv = 0.0;
     if k.k_area > 0.0 {
         let r = (area - a0) / a0;
-        energies.e_area = 0.5 * k.k_area * a0 * r * r;
+        energies[E_A] = 0.5 * k.k_area * a0 * r * r;
         de_da = k.k_area * r;
     }
     if k.k_local > 0.0 {
-        energies.e_local = 0.5 * k.k_local * fs.local.sum();
+        energies[E_LOCAL] = 0.5 * k.k_local * fs.local.sum();
     }
     if k.k_v > 0.0 {
         let r = (volume - k.v0) / k.v0;
-        energies.e_v = 0.5 * k.k_v * k.v0 * r * r;
+        energies[E_V] = 0.5 * k.k_v * k.v0 * r * r;
         de_dv = k.k_v * r;
     }
 
@@ -1258,11 +1228,11 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         ))
     };
     if k.k_s > 0.0 {
-        energies.e_s = 0.5 * k.k_s * ss.stretch.sum();
+        energies[E_S] = 0.5 * k.k_s * ss.stretch.sum();
     }
     if k.k_b > 0.0 {
         // Each hinge was counted by the faces on both its sides.
-        energies.e_b = 0.25 * k.k_b * ss.bend.sum();
+        energies[E_B] = 0.25 * k.k_b * ss.bend.sum();
     }
 
     let mut gradient_finite = true;
@@ -1298,12 +1268,12 @@ fn evaluate_with<I: Isa>(isa: I, args: Args<'_, '_>) -> Evaluation {
         Status::DegenerateFace { face }
     } else if let Some((hinge, cos)) = folded(prep, k, &fs, &ss, all_normals) {
         Status::FoldedHinge { hinge, cos }
-    } else if !(energies.total().is_finite() && gradient_finite) {
+    } else if !(energies.iter().sum::<f64>().is_finite() && gradient_finite) {
         Status::NonFinite
     } else {
         Status::Ok
     };
-    Evaluation { energies, status }
+    (energies, status)
 }
 
 /// [`strips::strip_side_pass`] specialised like [`side_pass_for`].

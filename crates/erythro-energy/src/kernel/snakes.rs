@@ -200,7 +200,7 @@ pub(crate) fn layout(mesh: &TriMesh) -> Layout {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{GradMode, Prepared, Workspace, evaluate};
+    use super::super::{FusedWorkspace, GradMode, Prepared, evaluate};
     use super::*;
     use crate::Moduli;
     use crate::reference::ReferenceState;
@@ -277,7 +277,7 @@ mod tests {
         for k in paper.each_term_alone().iter().chain([&paper]) {
             for parallel in [false, true] {
                 let run = |prep: &Prepared| {
-                    let mut ws = Workspace::new(prep);
+                    let mut ws = FusedWorkspace::new(prep);
                     let mut g = vec![Vector3::zeros(); mesh.n_vertices()];
                     let ev = evaluate(
                         prep,
@@ -286,9 +286,10 @@ mod tests {
                         Some((&mut g, GradMode::Overwrite)),
                         &mut ws,
                         parallel,
+                        crate::Isa::Auto,
                     );
-                    assert!(ev.status.is_ok());
-                    (ev.energies.total(), g)
+                    assert!(ev.1.is_ok());
+                    (ev.0.iter().sum::<f64>(), g)
                 };
                 let ((ea, ga), (eb, gb)) = (run(&a), run(&b));
                 assert!((ea - eb).abs() <= 1e-13 * eb.abs(), "{ea} vs {eb}");

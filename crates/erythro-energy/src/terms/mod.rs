@@ -1,14 +1,15 @@
-//! The per-term [`Energy`] trait and one type per term of the paper's model.
+//! The [`Energy`] trait and the reference implementation of each of the paper's terms.
 //!
-//! Each term can be evaluated on its own (for tests, per-term force reports, or a solver
-//! that wants only some of them); [`crate::Model`] evaluates all enabled terms in one fused
-//! pass instead, sharing the face normals and areas between them.
+//! Each term is a plain loop over edges, hinges or faces in scalar Rust, written to be read
+//! against the paper's equation in its doc comment: stretching (Eq 1), bending (Eq 5),
+//! global area (Eq 7), local area (Eq 8) and volume (Eqs 10-12). A [`crate::Model`] is a
+//! list of such terms, and any type that implements [`Energy`], in this crate or another,
+//! can join it. For the terms it knows, the model runs the fused kernel instead, their
+//! fast twin ([`crate::Backend`]); parity tests tie the two together.
 
-use crate::kernel::{self, GradMode, Prepared, Workspace};
-use crate::moduli::Moduli;
+use crate::kernel::FusedWorkspace;
 use crate::status::Status;
 use erythro_mesh::nalgebra::{Point3, Vector3};
-use std::sync::Arc;
 
 mod bending;
 mod global_area;
@@ -24,23 +25,29 @@ pub use volume::Volume;
 
 /// One term of the membrane energy, E(x) with x the vertex positions (m).
 ///
-/// Implementations never fail on geometry: problems come back as a [`Status`]. The
-/// workspace is the one made by [`crate::Model::workspace`] of the model the term came from.
+/// Implementations never fail on geometry: problems come back as a [`Status`]. They write
+/// nothing but `grad`, and allocate nothing per call: scratch memory comes from the
+/// [`Workspace`] ([`Workspace::scratch`]), which the caller reuses across calls.
+///
+/// A term of another crate joins a model with [`crate::Model::with_term`]; the minimisers,
+/// the dynamics and the CLI then use it unchanged, and report it under its [`Energy::name`].
 pub trait Energy: Send + Sync + std::fmt::Debug {
-    /// The paper's symbol of the term: `E_S`, `E_B`, `E_A`, `E_a` or `E_V`.
-    fn name(&self) -> &'static str;
+    /// The term's name, the key of its column in histories and JSON reports: the paper's
+    /// symbol for the paper's terms (`E_S`, `E_B`, `E_A`, `E_a`, `E_V`).
+    fn name(&self) -> &str;
 
-    /// The term's energy (J) at `x`.
-    fn energy(&self, x: &[Point3<f64>], ws: &mut Workspace) -> (f64, Status);
-
-    /// Adds dE/dx (J/m) at `x` to `grad` (never zeroes it).
-    fn accumulate_gradient(
+    /// The energy (J) at `x` and, with `grad`, its gradient dE/dx (J/m) added to `grad`
+    /// (never zeroed), in one pass. The one method a term must implement.
+    fn evaluate(
         &self,
         x: &[Point3<f64>],
-        grad: &mut [Vector3<f64>],
+        grad: Option<&mut [Vector3<f64>]>,
         ws: &mut Workspace,
-    ) -> Status {
-        self.energy_and_accumulate_gradient(x, grad, ws).1
+    ) -> (f64, Status);
+
+    /// The term's energy (J) at `x`.
+    fn energy(&self, x: &[Point3<f64>], ws: &mut Workspace) -> (f64, Status) {
+        self.evaluate(x, None, ws)
     }
 
     /// The energy (J) and, added to `grad`, the gradient dE/dx (J/m), in one pass.
@@ -49,60 +56,115 @@ pub trait Energy: Send + Sync + std::fmt::Debug {
         x: &[Point3<f64>],
         grad: &mut [Vector3<f64>],
         ws: &mut Workspace,
-    ) -> (f64, Status);
-}
-
-/// What every term holds: the model's prepared topology, its own coefficients and the
-/// resolved parallelism.
-#[derive(Debug, Clone)]
-pub(crate) struct TermCore {
-    pub prep: Arc<Prepared>,
-    /// The model's moduli with every other term's modulus at 0.
-    pub moduli: Moduli,
-    pub parallel: bool,
-}
-
-impl TermCore {
-    pub fn energy(&self, x: &[Point3<f64>], ws: &mut Workspace) -> (f64, Status) {
-        let ev = kernel::evaluate(&self.prep, &self.moduli, x, None, ws, self.parallel);
-        (ev.energies.total(), ev.status)
+    ) -> (f64, Status) {
+        self.evaluate(x, Some(grad), ws)
     }
 
-    pub fn energy_and_accumulate_gradient(
+    /// Adds dE/dx (J/m) at `x` to `grad` (never zeroes it).
+    fn accumulate_gradient(
         &self,
         x: &[Point3<f64>],
         grad: &mut [Vector3<f64>],
         ws: &mut Workspace,
-    ) -> (f64, Status) {
-        let g = Some((grad, GradMode::Accumulate));
-        let ev = kernel::evaluate(&self.prep, &self.moduli, x, g, ws, self.parallel);
-        (ev.energies.total(), ev.status)
+    ) -> Status {
+        self.evaluate(x, Some(grad), ws).1
+    }
+
+    /// `true` for a penalty E = 1/2 k q(x)^2 on one global scalar q (the total area, say).
+    /// Its Hessian then has the rank-one part g g^T / (2 E), g = dE/dx, spread over the whole
+    /// mesh, which a sparse preconditioner cannot represent: see
+    /// [`crate::Model::global_mode_into`]. `false` by default.
+    fn is_global_penalty(&self) -> bool {
+        false
     }
 }
 
-/// Implements [`Energy`] for a term type wrapping a `TermCore` in field `core`.
-macro_rules! impl_energy {
-    ($ty:ty, $name:literal) => {
-        impl $crate::terms::Energy for $ty {
-            fn name(&self) -> &'static str {
-                $name
-            }
-            fn energy(
-                &self,
-                x: &[erythro_mesh::nalgebra::Point3<f64>],
-                ws: &mut $crate::Workspace,
-            ) -> (f64, $crate::Status) {
-                self.core.energy(x, ws)
-            }
-            fn energy_and_accumulate_gradient(
-                &self,
-                x: &[erythro_mesh::nalgebra::Point3<f64>],
-                grad: &mut [erythro_mesh::nalgebra::Vector3<f64>],
-                ws: &mut $crate::Workspace,
-            ) -> (f64, $crate::Status) {
-                self.core.energy_and_accumulate_gradient(x, grad, ws)
-            }
-        }
-    };
+/// Scratch memory of evaluations: reuse one per thread, so that evaluations allocate
+/// nothing after the first.
+///
+/// Made by [`crate::Model::workspace`] (sized for that model) or `Workspace::default()`
+/// (sized on first use). Terms take their scratch from [`Workspace::scratch`].
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    pub(crate) fused: FusedWorkspace,
+    scratch: Vec<f64>,
 }
-pub(crate) use impl_energy;
+
+impl Workspace {
+    pub(crate) fn with_fused(fused: FusedWorkspace) -> Self {
+        Self {
+            fused,
+            scratch: Vec::new(),
+        }
+    }
+
+    /// `n` numbers of scratch memory for one call of a term; their values are left over
+    /// from earlier calls. Grows (allocates) only when `n` exceeds every earlier request.
+    pub fn scratch(&mut self, n: usize) -> &mut [f64] {
+        if self.scratch.len() < n {
+            self.scratch.resize(n, 0.0);
+        }
+        &mut self.scratch[..n]
+    }
+
+    /// Total area A (m^2) of the last evaluation on the fused path that needed the faces
+    /// (0 otherwise).
+    pub fn last_area(&self) -> f64 {
+        self.fused.area
+    }
+
+    /// Prism volume V (m^3) of the last evaluation on the fused path that needed the faces
+    /// (0 otherwise).
+    pub fn last_volume(&self) -> f64 {
+        self.fused.volume
+    }
+}
+
+/// The unnormalised normal N = (b - a) x (c - a) (m^2) of face `f` with corners `[a, b, c]`,
+/// the corners' positions and the edge vectors b - a and c - a (m).
+#[inline]
+pub(crate) fn face_normal(
+    x: &[Point3<f64>],
+    face: [u32; 3],
+) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    let [a, b, c] = face.map(|v| x[v as usize]);
+    let (e1, e2) = (b - a, c - a);
+    (e1.cross(&e2), e1, e2)
+}
+
+/// `true` when a face with normal `n` and corner sides `e1`, `e2` is degenerate:
+/// |N|^2 <= [`crate::DEGENERATE_SIN2`] |e1|^2 |e2|^2, the same test as the fused kernel.
+#[inline]
+pub(crate) fn is_degenerate(n: &Vector3<f64>, e1: &Vector3<f64>, e2: &Vector3<f64>) -> bool {
+    n.norm_squared() <= crate::DEGENERATE_SIN2 * e1.norm_squared() * e2.norm_squared()
+}
+
+/// Adds the corner gradients of a face to `grad`, given `w` = dE/dN (J/m^2) through its
+/// normal N = (b - a) x (c - a): dE/db = (c - a) x w, dE/dc = w x (b - a), and
+/// dE/da = -(dE/db + dE/dc).
+#[inline]
+pub(crate) fn add_normal_gradient(
+    grad: &mut [Vector3<f64>],
+    face: [u32; 3],
+    e1: &Vector3<f64>,
+    e2: &Vector3<f64>,
+    w: &Vector3<f64>,
+) {
+    let gb = e2.cross(w);
+    let gc = w.cross(e1);
+    grad[face[0] as usize] -= gb + gc;
+    grad[face[1] as usize] += gb;
+    grad[face[2] as usize] += gc;
+}
+
+/// Checks a modulus for a term's constructor: finite and non-negative.
+pub(crate) fn check_modulus(
+    name: &'static str,
+    value: f64,
+) -> Result<f64, crate::error::EnergyError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(crate::error::EnergyError::InvalidModulus { name, value })
+    }
+}

@@ -1,30 +1,28 @@
-//! Test helpers: small closed meshes, a seeded perturbation and the oracle reader.
+//! Test helpers: small closed meshes, a seeded perturbation and the oracle readers, most of
+//! them from erythro-testkit.
 #![allow(dead_code)]
 
 use erythro_mesh::TriMesh;
 use erythro_mesh::nalgebra::{Point3, Vector3};
-use std::path::PathBuf;
+use erythro_testkit::SplitMix64;
+use std::path::{Path, PathBuf};
 
 /// The radius of the paper's initial sphere (m).
-pub const R: f64 = 3.27e-6;
+pub const R: f64 = erythro_testkit::R;
 
-/// SplitMix64: a tiny seeded generator, enough for reproducible perturbations.
-pub struct Rng(u64);
+/// SplitMix64 with numbers in [-1, 1), enough for reproducible perturbations.
+pub struct Rng(SplitMix64);
 
 impl Rng {
     pub fn new(seed: u64) -> Self {
-        Self(seed)
+        Self(SplitMix64::new(seed))
     }
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     /// Uniform in [-1, 1).
     pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        self.0.symmetric()
     }
 }
 
@@ -35,32 +33,29 @@ pub fn icosphere(n: usize, r: f64) -> TriMesh {
 
 /// Every vertex moved by up to `amp` (m) per coordinate, reproducibly from `seed`.
 pub fn perturbed(mesh: &TriMesh, amp: f64, seed: u64) -> Vec<Point3<f64>> {
-    let mut rng = Rng::new(seed);
-    mesh.positions()
-        .iter()
-        .map(|p| p + Vector3::new(rng.uniform(), rng.uniform(), rng.uniform()) * amp)
-        .collect()
+    erythro_testkit::perturbed(mesh, amp, seed)
+}
+
+/// The golden copy of the oracle committed with the tests (`tests/data/oracle`, see its
+/// README).
+pub fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/oracle")
 }
 
 /// `../shared/reference/oracle` beside the workspace root, or `None` (the caller prints that it skips).
 pub fn oracle_dir() -> Option<PathBuf> {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/oracle");
+    let d = erythro_testkit::shared_path("reference/oracle");
     d.is_dir().then_some(d)
 }
 
 /// Rows of whitespace-separated numbers, `#` lines skipped.
-pub fn read_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .lines()
-        .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
-        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
-        .collect()
+pub fn read_rows(path: &Path) -> Vec<Vec<f64>> {
+    erythro_testkit::read_rows(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Vertices of an ASCII PLY file with x y z as the first vertex properties.
-pub fn read_ply_vertices(path: &std::path::Path) -> Vec<Point3<f64>> {
-    let text = std::fs::read_to_string(path).unwrap();
+pub fn read_ply_vertices(path: &Path) -> Vec<Point3<f64>> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut lines = text.lines();
     let mut n = 0usize;
     for l in lines.by_ref() {
@@ -84,21 +79,9 @@ pub fn read_ply_vertices(path: &std::path::Path) -> Vec<Point3<f64>> {
         .collect()
 }
 
-/// The oracle's sphere mesh from nodes.txt and faces.txt.
-pub fn oracle_sphere(case: &std::path::Path) -> TriMesh {
-    let nodes = read_rows(&case.join("nodes.txt"));
-    let faces = read_rows(&case.join("faces.txt"));
-    TriMesh::new(
-        nodes
-            .iter()
-            .map(|r| Point3::new(r[0], r[1], r[2]))
-            .collect(),
-        faces
-            .iter()
-            .map(|r| [r[0] as u32, r[1] as u32, r[2] as u32])
-            .collect(),
-    )
-    .unwrap()
+/// The oracle's sphere mesh from `case/nodes.txt` and `case/faces.txt`.
+pub fn oracle_sphere(case: &Path) -> TriMesh {
+    erythro_testkit::read_nodes_faces(case).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The faces of `mesh` whose centroid lies above z = -R/3, reindexed: an open cap whose

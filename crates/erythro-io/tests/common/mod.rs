@@ -9,24 +9,8 @@ use std::collections::HashMap;
 /// A sphere of radius `r` (m): an octahedron split `levels` times, projected onto the
 /// sphere and then jittered slightly so coordinates use every bit of the mantissa.
 pub fn sphere(r: f64, levels: u32) -> TriMesh {
-    let mut p: Vec<Vector3<f64>> = vec![
-        Vector3::x(),
-        -Vector3::x(),
-        Vector3::y(),
-        -Vector3::y(),
-        Vector3::z(),
-        -Vector3::z(),
-    ];
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
+    let (p, mut f) = erythro_testkit::octahedron_parts(1.0);
+    let mut p: Vec<Vector3<f64>> = p.into_iter().map(|p| p.coords).collect();
     for _ in 0..levels {
         let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
         let mut nf = Vec::with_capacity(f.len() * 4);
@@ -59,4 +43,4 @@ pub fn sphere(r: f64, levels: u32) -> TriMesh {
 }
 
 /// The paper's sphere radius R = 3.27 um, in metres.
-pub const R: f64 = 3.27e-6;
+pub const R: f64 = erythro_testkit::R;
