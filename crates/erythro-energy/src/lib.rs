@@ -48,11 +48,14 @@ mod moduli;
 mod reference;
 mod status;
 pub mod terms;
+mod workspace;
 
 pub use error::EnergyError;
+pub use kernel::isa::Isa;
 pub use kernel::{DEGENERATE_SIN2, FOLD_TOLERANCE};
-pub use model::{Backend, Isa, Model, PARALLEL_THRESHOLD, Parallelism};
+pub use model::{Backend, Model, PARALLEL_THRESHOLD, Parallelism};
 pub use moduli::Moduli;
 pub use reference::ReferenceState;
 pub use status::{Evaluation, MAX_TERMS, Status, TermEnergies};
-pub use terms::{Bending, Energy, GlobalArea, LocalArea, Stretching, Volume, Workspace};
+pub use terms::{Bending, Energy, GlobalArea, LocalArea, Stretching, Volume};
+pub use workspace::Workspace;

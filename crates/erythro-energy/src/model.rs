@@ -2,11 +2,13 @@
 //! implementations or, for the terms it knows, by the fused kernel.
 
 use crate::error::EnergyError;
-use crate::kernel::{self, FusedWorkspace, GradMode, Prepared};
+use crate::kernel::isa::Isa;
+use crate::kernel::{self, FusedWorkspace, GradMode, Prepared, has_isa};
 use crate::moduli::Moduli;
 use crate::reference::ReferenceState;
 use crate::status::{Evaluation, MAX_TERMS, Status, TermEnergies};
-use crate::terms::{Bending, Energy, GlobalArea, LocalArea, Stretching, Volume, Workspace};
+use crate::terms::{Bending, Energy, GlobalArea, LocalArea, Stretching, Volume};
+use crate::workspace::Workspace;
 use erythro_mesh::TriMesh;
 use erythro_mesh::nalgebra::{Point3, Vector3};
 use std::sync::Arc;
@@ -67,49 +69,6 @@ impl std::str::FromStr for Backend {
             .find(|(_, n)| *n == s)
             .map(|(b, _)| *b)
             .ok_or_else(|| format!("unknown backend {s:?} (auto, reference or fused)"))
-    }
-}
-
-/// The instruction set of the fused kernel: a value passed to the model, never a process-wide
-/// switch.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Isa {
-    /// The fastest that the CPU has. The default.
-    #[default]
-    Auto,
-    /// AVX-512 (F, DQ, VL) with FMA.
-    Avx512,
-    /// AVX2 with FMA.
-    Avx2,
-    /// Portable code, on every CPU.
-    Portable,
-}
-
-impl Isa {
-    /// The instruction sets this CPU can run, fastest first (`Portable` always last).
-    pub fn available() -> Vec<Isa> {
-        [Isa::Avx512, Isa::Avx2, Isa::Portable]
-            .into_iter()
-            .filter(|i| kernel::has_isa(*i))
-            .collect()
-    }
-
-    /// `Auto` resolved to the fastest instruction set this CPU has; the others unchanged.
-    pub fn resolve(self) -> Isa {
-        match self {
-            Isa::Auto => Self::available()[0],
-            other => other,
-        }
-    }
-
-    /// Its name: `auto`, `avx512`, `avx2` or `portable`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Isa::Auto => "auto",
-            Isa::Avx512 => "avx512",
-            Isa::Avx2 => "avx2",
-            Isa::Portable => "portable",
-        }
     }
 }
 
@@ -314,7 +273,7 @@ impl Model {
     /// The same model with the fused kernel on instruction set `isa`; an error when this
     /// CPU does not have it ([`Isa::available`]).
     pub fn with_isa(mut self, isa: Isa) -> Result<Self, EnergyError> {
-        if isa != Isa::Auto && !kernel::has_isa(isa) {
+        if isa != Isa::Auto && !has_isa(isa) {
             let available: Vec<&str> = Isa::available().iter().map(|i| i.name()).collect();
             return Err(EnergyError::IsaUnavailable {
                 name: isa.name(),

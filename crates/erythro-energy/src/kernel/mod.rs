@@ -32,7 +32,6 @@
 //!
 //! The parallel path runs the same passes on contiguous block ranges.
 
-use crate::model::Isa as Choice;
 use crate::moduli::Moduli;
 use crate::reference::ReferenceState;
 use crate::status::Status;
@@ -42,11 +41,14 @@ use lanes::{Baseline, F8, Isa, W};
 use rayon::prelude::*;
 use std::ops::{Add, Mul, Sub};
 
+pub(crate) mod isa;
 mod lanes;
 mod snakes;
 mod strips;
 mod vertex;
 
+use isa::Isa as Choice;
+pub(crate) use isa::has_isa;
 use strips::{K, P, StripBlock, StripTmp};
 use vertex::{CHUNK, VertexSums};
 
@@ -971,19 +973,6 @@ pub(crate) const E_B: usize = 1;
 pub(crate) const E_A: usize = 2;
 pub(crate) const E_LOCAL: usize = 3;
 pub(crate) const E_V: usize = 4;
-
-/// `true` when this CPU can run the passes compiled for `isa`.
-pub(crate) fn has_isa(isa: Choice) -> bool {
-    match isa {
-        Choice::Auto | Choice::Portable => true,
-        #[cfg(target_arch = "x86_64")]
-        Choice::Avx512 => lanes::Avx512::detect().is_some(),
-        #[cfg(target_arch = "x86_64")]
-        Choice::Avx2 => lanes::Avx2::detect().is_some(),
-        #[cfg(not(target_arch = "x86_64"))]
-        _ => false,
-    }
-}
 
 /// Evaluates the terms of `k` (a modulus of 0 switches its term off) at `x` on instruction
 /// set `isa` (one that [`has_isa`]; `Auto` is the fastest). With `grad`, writes or adds

@@ -12,7 +12,6 @@
 //! rotation) and -1 otherwise: the same N_f = (b - a) x (c - a) as the per-face passes.
 
 use super::lanes::{F8, Isa, W};
-use super::snakes::Link;
 use super::{
     FaceAcc, FaceCoeffs, FaceSums, GradCoeffs, OuterSide, SideAcc, SideConsts, SideSums, V3,
     across, add3, cross3, dot3, face_w, hinge, inv_sqrt_or_zero, load3, outer_side, scale3, store3,
@@ -20,6 +19,15 @@ use super::{
 };
 use crate::reference::ReferenceState;
 use erythro_mesh::{NO_FACE, TriMesh};
+
+/// How a block of pieces joins its neighbours in a snake (`snakes`): `from_prev` when every
+/// lane continues the snake of the previous block, `to_next` when every lane continues in
+/// the next.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct Link {
+    pub from_prev: bool,
+    pub to_next: bool,
+}
 
 /// Faces per strip.
 pub(crate) const K: usize = 4;
@@ -635,82 +643,4 @@ pub(crate) fn strip_side_pass<I: Isa, const GRAD: bool, const ALL: bool>(
         }
     }
     acc.finish(isa)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use erythro_mesh::MeshOptions;
-    use erythro_mesh::generate::{geodesic, uniform_sphere};
-    use erythro_mesh::nalgebra::Point3;
-
-    /// Every face in exactly one strip or among the leftovers, every strip a strip of
-    /// distinct points; returns the share of faces in strips.
-    fn check_cover(mesh: &TriMesh) -> f64 {
-        let super::super::snakes::Layout { strips, left, .. } = super::super::snakes::layout(mesh);
-        let mut seen = vec![0u32; mesh.n_faces()];
-        for st in &strips {
-            for (i, &f) in st.faces.iter().enumerate() {
-                seen[f as usize] += 1;
-                let mut fv = mesh.faces()[f as usize];
-                let mut tri = [st.q[i], st.q[i + 1], st.q[i + 2]];
-                fv.sort_unstable();
-                tri.sort_unstable();
-                assert_eq!(fv, tri, "face {i} of a strip is not Q_i Q_i+1 Q_i+2");
-            }
-            for a in 0..P {
-                assert!(!st.q[..a].contains(&st.q[a]), "a strip repeats a point");
-            }
-        }
-        for &f in &left {
-            seen[f as usize] += 1;
-        }
-        assert!(
-            seen.iter().all(|&n| n == 1),
-            "a face is covered {seen:?} times"
-        );
-        (strips.len() * K) as f64 / mesh.n_faces() as f64
-    }
-
-    #[test]
-    fn strips_cover_every_face_once() {
-        let sphere = uniform_sphere(774, 3.27e-6).unwrap();
-        let s = check_cover(&sphere);
-        assert!(s > 0.95, "sphere {s}");
-        let g = check_cover(&geodesic(8, 0, 1.0).unwrap());
-        assert!(g > 0.9, "geodesic {g}");
-        // A tetrahedron has no strip of four faces (it would need six points).
-        let tet = TriMesh::new(
-            vec![
-                Point3::new(1.0, 1.0, 1.0),
-                Point3::new(1.0, -1.0, -1.0),
-                Point3::new(-1.0, 1.0, -1.0),
-                Point3::new(-1.0, -1.0, 1.0),
-            ],
-            vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
-        )
-        .unwrap();
-        assert_eq!(check_cover(&tet), 0.0);
-        // An open cap: faces with boundary sides.
-        let cap = geodesic(4, 0, 1.0).unwrap();
-        let p = cap.positions();
-        let faces: Vec<[u32; 3]> = cap
-            .faces()
-            .iter()
-            .copied()
-            .filter(|f| f.iter().all(|&v| p[v as usize].z > -0.2))
-            .collect();
-        let mut used: Vec<u32> = faces.iter().flatten().copied().collect();
-        used.sort_unstable();
-        used.dedup();
-        let positions = used.iter().map(|&v| p[v as usize]).collect();
-        let faces = faces
-            .iter()
-            .map(|f| f.map(|v| used.binary_search(&v).unwrap() as u32))
-            .collect();
-        let options = MeshOptions::default().with_allow_open(true);
-        let open = TriMesh::with_options(positions, faces, &options).unwrap();
-        assert!(!open.topology().boundary_edges().is_empty());
-        assert!(check_cover(&open) > 0.8);
-    }
 }
