@@ -12,9 +12,12 @@
 //! element that the file gives, so unknown types are skipped correctly.
 //!
 //! Layout notes: in versions 1 and 2 each type's block reads `parameter values per element`,
-//! `number of parameters` and then that many parameter values (the count is taken as the
-//! total number of values), the geometric entity indices, then `number of up/down pairs` and
-//! two integers per pair. A version 8 Mesh whose "include geometric model" flag is 1 is
+//! `number of parameters` and then the parameter values, the geometric entity indices, then
+//! `number of up/down pairs` and two integers per pair. Files exist where the parameter
+//! count is the number of rows (`3` values per element, `996` parameters, 996 rows of 3
+//! values: SfePy reads it so) and where it is the number of values in all; the reader tries
+//! both and takes the one after which the entity indices number as many as the elements
+//! (or 0), the rows reading when both fit. A version 8 Mesh whose "include geometric model" flag is 1 is
 //! refused with a clear error: the layout of that block is not public in enough detail.
 //! Reading stops at the first object whose class is neither `Mesh` nor `Selection`, since its
 //! length cannot be known.
@@ -209,6 +212,29 @@ pub enum ComsolError {
         /// Number of vertices.
         n_vertices: usize,
     },
+    /// A version 1 or 2 parameter block fits neither reading of its count: as that many
+    /// rows of `per_element` values, or as that many values in all.
+    #[error(
+        "line {line}: the {type_name} parameter block ({per_element} values per element, count {count}) fits neither reading of the count: \
+         read as {count} rows of {per_element} values, {as_rows}; read as {count} values in all, {as_values} \
+         (expected {n_elements}, the number of {type_name} elements, or 0)"
+    )]
+    ParameterBlock {
+        /// Line of the count.
+        line: usize,
+        /// Element type name.
+        type_name: String,
+        /// Parameter values per element, as the file says.
+        per_element: usize,
+        /// The count, as the file says.
+        count: usize,
+        /// Number of elements of the type.
+        n_elements: usize,
+        /// What follows the block read as rows.
+        as_rows: Box<str>,
+        /// What follows the block read as values.
+        as_values: Box<str>,
+    },
     /// The file holds no `Mesh` object.
     #[error("line {line}: the file holds no Mesh object")]
     NoMesh {
@@ -253,6 +279,7 @@ impl ComsolError {
             | Self::Unsupported { line, .. }
             | Self::CountMismatch { line, .. }
             | Self::IndexOutOfRange { line, .. }
+            | Self::ParameterBlock { line, .. }
             | Self::NoMesh { line }
             | Self::NoTriangles { line, .. }
             | Self::NotThreeDimensional { line, .. }
@@ -267,6 +294,8 @@ impl ComsolError {
 
 /// Whitespace-separated tokens of COMSOL's text serialization, with `#` comments removed
 /// and line numbers kept. Labels after `#` are never parsed: they differ between versions.
+/// Cloning one gives a look-ahead that leaves the original where it is.
+#[derive(Clone)]
 struct Tokens<'a> {
     text: &'a [u8],
     pos: usize,
@@ -650,33 +679,12 @@ fn read_mesh_object(t: &mut Tokens, class_line: usize) -> Result<MeshObject, Com
             }
             elements.push(local as u32);
         }
-        if version <= 2 {
-            // COMSOL 3.x/4.x layout: a parameter block after the elements.
-            t.count(&format!("parameter values per {type_name} element"))?;
-            let (_, n_par) = t.count(&format!("number of {type_name} parameters"))?;
-            for _ in 0..n_par {
-                t.float(&format!("a {type_name} parameter value"))?;
-            }
-        }
-        let (l, n_ent) = t.count(&format!("number of {type_name} geometric entity indices"))?;
-        if n_ent != 0 && n_ent != ne {
-            return Err(ComsolError::CountMismatch {
-                line: l,
-                what: format!("number of {type_name} geometric entity indices"),
-                expected: format!("0 or the number of elements, {ne}"),
-                found: n_ent as i64,
-            });
-        }
-        let mut entities = Vec::with_capacity(n_ent.min(1 << 26));
-        for _ in 0..n_ent {
-            entities.push(t.int(&format!("a {type_name} geometric entity index"))?.1);
-        }
-        if version <= 2 {
-            let (_, n_pairs) = t.count(&format!("number of {type_name} up/down pairs"))?;
-            for _ in 0..2 * n_pairs {
-                t.int(&format!("a {type_name} up/down domain"))?;
-            }
-        }
+        let entities = if version <= 2 {
+            // COMSOL 3.x/4.x layout: parameters before the entities, up/down pairs after.
+            read_legacy_tail(t, &type_name, ne)?
+        } else {
+            read_entities(t, &type_name, ne)?
+        };
         mesh.blocks.push(ElementBlock {
             type_name,
             n_vertices_per_element: nep,
@@ -686,6 +694,112 @@ fn read_mesh_object(t: &mut Tokens, class_line: usize) -> Result<MeshObject, Com
         });
     }
     Ok(mesh)
+}
+
+/// The geometric entity indices of a block of `n_elements` elements: a count (0 or
+/// `n_elements`), then the indices.
+fn read_entities(
+    t: &mut Tokens,
+    type_name: &str,
+    n_elements: usize,
+) -> Result<Vec<i64>, ComsolError> {
+    let what = format!("number of {type_name} geometric entity indices");
+    let (line, n) = t.count(&what)?;
+    if n != 0 && n != n_elements {
+        return Err(ComsolError::CountMismatch {
+            line,
+            what,
+            expected: format!("0 or the number of elements, {n_elements}"),
+            found: n as i64,
+        });
+    }
+    let mut entities = Vec::with_capacity(n.min(1 << 26));
+    for _ in 0..n {
+        entities.push(t.int(&format!("a {type_name} geometric entity index"))?.1);
+    }
+    Ok(entities)
+}
+
+/// How the count of a version 1 or 2 parameter block is read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ParameterCount {
+    /// The count is the number of rows, each of `values per element` values (SfePy's
+    /// reading; what a file with `3` values per element, `996` parameters and 996 rows of 3
+    /// values says).
+    Rows,
+    /// The count is the number of values in all.
+    Values,
+}
+
+/// What follows the elements of a version 1 or 2 type: `parameter values per element`,
+/// `number of parameters` and the values, then the geometric entity indices, then
+/// `number of up/down pairs` and two integers per pair. Returns the entity indices.
+///
+/// Files exist in both readings of the parameter count ([`ParameterCount`]). When the two
+/// give different numbers of values, the rest of the block is read after each, and the
+/// reading after which the entity indices number as many as the elements is taken (failing
+/// that, one after which they number 0, "none given"); when both fit, the rows reading.
+fn read_legacy_tail(
+    t: &mut Tokens,
+    type_name: &str,
+    n_elements: usize,
+) -> Result<Vec<i64>, ComsolError> {
+    let (_, per_element) = t.count(&format!("parameter values per {type_name} element"))?;
+    let (line, count) = t.count(&format!("number of {type_name} parameters"))?;
+    let rest = |t: &mut Tokens, n_values: usize| -> Result<Vec<i64>, ComsolError> {
+        for _ in 0..n_values {
+            t.float(&format!("a {type_name} parameter value"))?;
+        }
+        let entities = read_entities(t, type_name, n_elements)?;
+        let (_, n_pairs) = t.count(&format!("number of {type_name} up/down pairs"))?;
+        for _ in 0..2 * n_pairs {
+            t.int(&format!("a {type_name} up/down domain"))?;
+        }
+        Ok(entities)
+    };
+    let rows = count.checked_mul(per_element);
+    if rows == Some(count) {
+        return rest(t, count); // one value per row, or none: the readings agree
+    }
+    let trial = |reading: ParameterCount| {
+        let mut after = t.clone();
+        let n_values = match reading {
+            ParameterCount::Rows => rows.ok_or_else(|| ComsolError::CountMismatch {
+                line,
+                what: format!("number of {type_name} parameters"),
+                expected: format!("a count of rows of {per_element} values that fits in memory"),
+                found: count as i64,
+            }),
+            ParameterCount::Values => Ok(count),
+        };
+        let entities = n_values.and_then(|n| rest(&mut after, n));
+        (after, entities)
+    };
+    let readings = [trial(ParameterCount::Rows), trial(ParameterCount::Values)];
+    for wanted in [n_elements, 0] {
+        if let Some((after, Ok(entities))) = readings
+            .iter()
+            .find(|(_, e)| e.as_ref().is_ok_and(|e| e.len() == wanted))
+        {
+            *t = after.clone();
+            return Ok(entities.clone());
+        }
+    }
+    let describe = |r: &Result<Vec<i64>, ComsolError>| -> Box<str> {
+        match r {
+            Ok(e) => format!("{} geometric entity indices follow", e.len()).into(),
+            Err(e) => e.to_string().into(),
+        }
+    };
+    Err(ComsolError::ParameterBlock {
+        line,
+        type_name: type_name.to_owned(),
+        per_element,
+        count,
+        n_elements,
+        as_rows: describe(&readings[0].1),
+        as_values: describe(&readings[1].1),
+    })
 }
 
 // ---------------------------------------------------------------------------------------

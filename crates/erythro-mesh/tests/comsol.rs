@@ -640,3 +640,85 @@ fn error_record_header_selection_version_and_two_meshes() {
     let e = err(&sel);
     assert!(e.to_string().contains("Selection object version 3"), "{e}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Regression: a version 1/2 parameter count read as rows or as values
+// ---------------------------------------------------------------------------------------
+
+/// A Mesh version 2 file of `mesh`'s triangles whose `tri` block has a parameter block of
+/// 3 values per element: `count` as written, then `values` parameter values (non-integers,
+/// so a misread block cannot pass for the entity count), one entity index per element.
+fn version_2_with_parameters(mesh: &TriMesh, count: usize, values: usize) -> String {
+    let mut s = format!(
+        "{}0 0 1\n4 Mesh # class\n2 # version\n3 # sdim\n{} # number of mesh points\n0 # lowest mesh point index\n",
+        header(1),
+        mesh.n_vertices()
+    );
+    for p in mesh.positions() {
+        s += &format!("{:e} {:e} {:e}\n", p.x, p.y, p.z);
+    }
+    s += "1 # number of element types\n3 tri # type name\n3 # number of nodes per element\n";
+    s += &format!("{} # number of elements\n", mesh.n_faces());
+    for f in mesh.faces() {
+        s += &format!("{} {} {}\n", f[0], f[1], f[2]);
+    }
+    s += &format!("3 # number of parameter values per element\n{count} # number of parameters\n");
+    for k in 0..values {
+        s += &format!("{}.5{}", k % 7, if k % 3 == 2 { "\n" } else { " " });
+    }
+    s += &format!("\n{} # number of domains\n", mesh.n_faces());
+    for _ in 0..mesh.n_faces() {
+        s += "1\n";
+    }
+    s + "0 # number of up/down pairs\n"
+}
+
+#[test]
+fn comsol_version_2_parameter_count_is_read_as_rows_or_as_values() {
+    // 500 nodes make 996 triangles: the issue's `3` values per element, `996` parameters,
+    // then 996 rows of 3 values, which the old reader took for 996 values in all.
+    let sphere = erythro_mesh::generate::uniform_sphere(500, 1.0).unwrap();
+    assert_eq!(sphere.n_faces(), 996);
+    let as_rows = version_2_with_parameters(&sphere, 996, 3 * 996);
+    let mesh = read_surface(&as_rows, &SurfaceOptions::default()).unwrap();
+    assert_eq!((mesh.n_vertices(), mesh.n_faces()), (500, 996));
+    let file = parse(&as_rows).unwrap();
+    assert_eq!(file.meshes[0].blocks[0].entities, vec![1; 996]);
+    // The same block with the count as the number of values in all.
+    let as_values = version_2_with_parameters(&sphere, 3 * 996, 3 * 996);
+    assert_eq!(
+        read_surface(&as_values, &SurfaceOptions::default()).unwrap(),
+        mesh
+    );
+    // A count as values that is not a multiple of the rows.
+    let tet = read_surface(
+        &version_4(&format!("1\n3 tri\n3\n4\n{TET_TRIS}0\n")),
+        &SurfaceOptions::default(),
+    )
+    .unwrap();
+    let short = version_2_with_parameters(&tet, 5, 5);
+    assert_eq!(
+        read_surface(&short, &SurfaceOptions::default())
+            .unwrap()
+            .n_faces(),
+        4
+    );
+    // Neither reading fits: both outcomes are named, with the line of the count.
+    let neither = version_2_with_parameters(&tet, 4, 7);
+    let e = err(&neither);
+    assert!(
+        matches!(e, ComsolError::ParameterBlock { count: 4, .. }),
+        "{e}"
+    );
+    let count_line = neither
+        .lines()
+        .position(|l| l.ends_with("# number of parameters"))
+        .unwrap()
+        + 1;
+    assert_eq!(e.line(), count_line, "{e}");
+    let text = e.to_string();
+    assert!(
+        text.contains("read as 4 rows of 3 values") && text.contains("read as 4 values in all"),
+        "{text}"
+    );
+}
