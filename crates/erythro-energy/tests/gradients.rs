@@ -3,15 +3,24 @@
 mod common;
 
 use common::{R, icosphere, max_diff, max_norm, open_cap, perturbed};
-use erythro_energy::{Energy, Model, Moduli, Parallelism, Status, Workspace};
+use erythro_energy::{Energy, Helfrich, Model, Moduli, Parallelism, Status, Workspace};
 use erythro_mesh::TriMesh;
 use erythro_mesh::generate::uniform_sphere;
 use erythro_mesh::nalgebra::{Point3, Rotation3, Vector3};
 
-/// A model of the paper's moduli on a subdivided icosahedron, and a perturbed state of it.
+/// The paper's model with every term of erythro-energy besides: Helfrich bending
+/// (kappa 2e-19 J, C0 = 1/R, so that the spontaneous curvature's part is tested too).
+fn every_term(mesh: &TriMesh) -> Model {
+    Model::new(mesh, Moduli::paper())
+        .unwrap()
+        .with_term(Helfrich::new(mesh, 2e-19, 1.0 / R).unwrap())
+        .unwrap()
+}
+
+/// A model of every term on a subdivided icosahedron, and a perturbed state of it.
 fn setup(subdivisions: usize, seed: u64) -> (TriMesh, Model, Vec<Point3<f64>>) {
     let mesh = icosphere(subdivisions, R);
-    let model = Model::new(&mesh, Moduli::paper()).unwrap();
+    let model = every_term(&mesh);
     // 3 % of R per coordinate: every term is well away from its minimum.
     let x = perturbed(&mesh, 0.03 * R, seed);
     (mesh, model, x)
@@ -29,6 +38,9 @@ fn check_fd(name: &str, subdivisions: usize, seed: u64) {
     let (mesh, model, x) = setup(subdivisions, seed);
     check_fd_on(name, &mesh, &model, &x);
 }
+
+/// Every term's name in [`every_term`].
+const EVERY_TERM: [&str; 6] = ["E_S", "E_B", "E_A", "E_a", "E_V", "E_H"];
 
 fn check_fd_on(name: &str, mesh: &TriMesh, model: &Model, x: &[Point3<f64>]) {
     let x = x.to_vec();
@@ -62,7 +74,8 @@ fn check_fd_on(name: &str, mesh: &TriMesh, model: &Model, x: &[Point3<f64>]) {
     );
 }
 
-/// One finite-difference test per term, on two meshes and seeds.
+/// One finite-difference test per term (by its name in [`every_term`]), on two meshes and
+/// seeds.
 macro_rules! fd_tests {
     ($($test:ident => $name:literal),* $(,)?) => {$(
         #[test]
@@ -79,15 +92,16 @@ fd_tests! {
     fd_global_area => "E_A",
     fd_local_area => "E_a",
     fd_volume => "E_V",
+    fd_helfrich => "E_H",
 }
 
 #[test]
 fn fd_on_an_open_cap() {
     let cap = open_cap(&icosphere(2, R));
     assert!(!cap.topology().boundary_edges().is_empty());
-    let model = Model::new(&cap, Moduli::paper()).unwrap();
+    let model = every_term(&cap);
     let x = perturbed(&cap, 0.03 * R, 5);
-    for name in ["E_S", "E_B", "E_A", "E_a", "E_V"] {
+    for name in EVERY_TERM {
         check_fd_on(name, &cap, &model, &x);
     }
 }
@@ -107,9 +121,9 @@ fn fd_on_a_tetrahedron() {
         vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
     )
     .unwrap();
-    let model = Model::new(&tet, Moduli::paper()).unwrap();
+    let model = every_term(&tet);
     let x = perturbed(&tet, 0.05 * R, 9);
-    for name in ["E_S", "E_B", "E_A", "E_a", "E_V"] {
+    for name in EVERY_TERM {
         check_fd_on(name, &tet, &model, &x);
     }
 }

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{R, icosphere, max_diff, max_norm, open_cap, perturbed};
-use erythro_energy::{Backend, Isa, Model, Moduli, Parallelism, Status};
+use erythro_energy::{Backend, Helfrich, Isa, Model, Moduli, Parallelism, Status};
 use erythro_mesh::TriMesh;
 use erythro_mesh::generate::uniform_sphere;
 use erythro_mesh::nalgebra::{Point3, Vector3};
@@ -116,6 +116,9 @@ parity_tests! {
     parity_local_area => |m| paper_alone(3)(m),
     parity_volume => |m| paper_alone(4)(m),
     parity_total => |m| Model::new(m, Moduli::paper()).unwrap(),
+    parity_helfrich => |m| Model::new(m, Moduli::paper())
+        .and_then(|p| p.with_term(Helfrich::new(m, 2e-19, 1.0 / R)?))
+        .unwrap(),
 }
 
 /// Every instruction set and the reference terms report the same failure at the same

@@ -13,12 +13,14 @@ use erythro_mesh::nalgebra::{Point3, Vector3};
 
 mod bending;
 mod global_area;
+mod helfrich;
 mod local_area;
 mod stretching;
 mod volume;
 
 pub use bending::Bending;
 pub use global_area::GlobalArea;
+pub use helfrich::Helfrich;
 pub use local_area::LocalArea;
 pub use stretching::Stretching;
 pub use volume::Volume;
