@@ -117,7 +117,7 @@ impl Energy for Helfrich {
     fn evaluate(
         &self,
         x: &[Point3<f64>],
-        mut grad: Option<&mut [Vector3<f64>]>,
+        grad: Option<&mut [Vector3<f64>]>,
         ws: &mut Workspace,
     ) -> (f64, Status) {
         let (nf, nv) = (self.faces.len(), self.n_vertices);
@@ -177,7 +177,7 @@ impl Energy for Helfrich {
                 *v = VertexScratch { area: 0.0, m: 0.0 };
             }
         }
-        let Some(g) = grad.as_deref_mut() else {
+        let Some(g) = grad else {
             return (energy, status);
         };
         // Hinges again: d(l theta)/dx through the edge length and the two normals.
