@@ -1,6 +1,6 @@
 //! The error type of every reader and writer.
 
-use crate::Format;
+use crate::{ExtentRange, Format, LengthUnit};
 use erythro_mesh::MeshError;
 use erythro_mesh::comsol::ComsolError;
 use std::path::PathBuf;
@@ -9,18 +9,22 @@ use std::path::PathBuf;
 /// name the line (1-based) and what is wrong.
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {
-    /// The file extension names no format erythro handles.
-    #[error(
-        "{path}: unsupported format (extension {extension:?}; expected ply, stl, obj, off, vtk, vtu, dat or mphtxt)"
-    )]
+    /// The file extension names no format erythro handles (for reading, or at all).
+    #[error("{path}: unsupported format (extension {extension:?}; expected {expected})")]
     UnsupportedFormat {
         /// The file.
         path: PathBuf,
         /// Its extension (lower case).
         extension: String,
+        /// The extensions that would do, e.g. `ply, stl, obj, off or mphtxt` for reading.
+        expected: &'static str,
     },
     /// erythro writes this format but does not read it.
-    #[error("{path}: erythro writes {format:?} files but does not read them")]
+    #[error(
+        "{path}: erythro writes {} files but does not read them (it reads {})",
+        format.name(),
+        crate::Format::READABLE_NAMES
+    )]
     WriteOnly {
         /// The file.
         path: PathBuf,
@@ -61,6 +65,24 @@ pub enum IoError {
         /// What is wrong, with line and token (part of the message).
         error: ComsolError,
     },
+    /// The mesh's size is not that of a cell: most likely its unit is not the one it was read
+    /// in (a file in micrometres read as metres is a million times too large).
+    #[error(
+        "{path}: the mesh is {extent:.3e} m across (the largest extent of its bounding box, coordinates read as {unit}), outside the {min:e} m to {max:e} m of a cell{}; to accept this size on purpose, give the unit m explicitly (--unit m, or mesh.unit = \"m\" in a scene)",
+        unit_hint(*extent, *unit, range),
+        min = range.min,
+        max = range.max
+    )]
+    ImplausibleSize {
+        /// The file.
+        path: PathBuf,
+        /// Largest extent of the bounding box after conversion (m).
+        extent: f64,
+        /// The unit the coordinates were read in.
+        unit: LengthUnit,
+        /// The range the extent was checked against.
+        range: ExtentRange,
+    },
     /// The file parsed, but its triangles are not a valid mesh.
     #[error("{path}: not a valid mesh: {error}")]
     Mesh {
@@ -99,5 +121,36 @@ fn line_suffix(line: usize) -> String {
         String::new()
     } else {
         format!(":{line}")
+    }
+}
+
+/// `: is the file in micrometres? Read it with --unit um ...` when another unit brings
+/// `extent` (m, read in `unit`) into `range`, nothing otherwise.
+fn unit_hint(extent: f64, unit: LengthUnit, range: &ExtentRange) -> String {
+    let in_file_units = unit.from_metres(extent);
+    let fits = [
+        LengthUnit::Micrometre,
+        LengthUnit::Millimetre,
+        LengthUnit::Metre,
+    ]
+    .into_iter()
+    .filter(|&u| u != unit)
+    .find(|u| range.contains(u.to_metres(in_file_units)));
+    match fits {
+        Some(u) => format!(
+            ": if the file is in {}, read it with --unit {} (mesh.unit = \"{}\" in a scene)",
+            unit_name(u),
+            u.symbol(),
+            u.symbol()
+        ),
+        None => String::new(),
+    }
+}
+
+fn unit_name(u: LengthUnit) -> &'static str {
+    match u {
+        LengthUnit::Metre => "metres",
+        LengthUnit::Millimetre => "millimetres",
+        LengthUnit::Micrometre => "micrometres",
     }
 }

@@ -78,8 +78,28 @@ impl Format {
         Format::Comsol,
     ];
 
-    /// The format named by `path`'s extension.
+    /// The names of the formats erythro reads, for messages.
+    pub const READABLE_NAMES: &'static str = "PLY, STL, OBJ, OFF and COMSOL .mphtxt";
+
+    /// The format named by `path`'s extension, to write (or to name).
     pub fn from_path(path: &Path) -> Result<Self, IoError> {
+        Self::by_extension(path, "ply, stl, obj, off, vtk, vtu, dat or mphtxt")
+    }
+
+    /// The format named by `path`'s extension, to read: an unknown extension's error lists
+    /// only the readable formats, and a write-only format (VTK, VTU, Tecplot) is refused.
+    pub fn readable_from_path(path: &Path) -> Result<Self, IoError> {
+        let format = Self::by_extension(path, "ply, stl, obj, off or mphtxt")?;
+        if !format.can_read() {
+            return Err(IoError::WriteOnly {
+                path: path.to_owned(),
+                format,
+            });
+        }
+        Ok(format)
+    }
+
+    fn by_extension(path: &Path, expected: &'static str) -> Result<Self, IoError> {
         let ext = path
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase())
@@ -97,6 +117,7 @@ impl Format {
                 return Err(IoError::UnsupportedFormat {
                     path: path.to_owned(),
                     extension: ext,
+                    expected,
                 });
             }
         })
@@ -113,6 +134,20 @@ impl Format {
             Self::Vtu => "vtu",
             Self::Tecplot => "dat",
             Self::Comsol => "mphtxt",
+        }
+    }
+
+    /// The format's name for a person: `PLY`, `VTK`, `Tecplot`, `COMSOL`, ...
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ply => "PLY",
+            Self::Stl => "STL",
+            Self::Obj => "OBJ",
+            Self::Off => "OFF",
+            Self::Vtk => "VTK",
+            Self::Vtu => "VTU",
+            Self::Tecplot => "Tecplot",
+            Self::Comsol => "COMSOL",
         }
     }
 
@@ -232,6 +267,30 @@ impl WriteOptions {
     }
 }
 
+/// Bounds on the size of a mesh: the largest extent of its bounding box (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExtentRange {
+    /// Smallest accepted extent (m).
+    pub min: f64,
+    /// Largest accepted extent (m).
+    pub max: f64,
+}
+
+impl ExtentRange {
+    /// A cell, from a 100 nm vesicle to a 1 mm giant cell: 1e-7 m to 1e-3 m (a red blood
+    /// cell is about 8e-6 m across). The same mesh in micrometres read as metres is 1e6
+    /// times too large, and falls outside.
+    pub const CELL: Self = Self {
+        min: 1e-7,
+        max: 1e-3,
+    };
+
+    /// `true` when `extent` (m) lies within the range (bounds included).
+    pub fn contains(&self, extent: f64) -> bool {
+        (self.min..=self.max).contains(&extent)
+    }
+}
+
 /// Options for [`read_mesh_with`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReadOptions {
@@ -255,6 +314,10 @@ pub struct ReadOptions {
     /// diagonal are welded into one. Dimensionless, default `1e-9`; `0` welds only exact
     /// duplicates.
     pub weld_tolerance: f64,
+    /// Refuse a mesh whose largest bounding-box extent (m, after the unit conversion) lies
+    /// outside this range ([`IoError::ImplausibleSize`]). Default `None`: any size; see
+    /// [`ReadOptions::for_cell`].
+    pub extent: Option<ExtentRange>,
 }
 
 impl Default for ReadOptions {
@@ -265,11 +328,31 @@ impl Default for ReadOptions {
             exterior: false,
             mesh: MeshOptions::default().with_repair_orientation(true),
             weld_tolerance: 1e-9,
+            extent: None,
         }
     }
 }
 
 impl ReadOptions {
+    /// The options for reading a cell's mesh whose unit a user may or may not have given,
+    /// the one rule every command and scene shares: a unit given is taken as meant (so an
+    /// explicit `m` accepts any size on purpose); without one the coordinates are read as
+    /// metres and a mesh outside [`ExtentRange::CELL`] is refused, which catches a file in
+    /// micrometres read as metres.
+    pub fn for_cell(unit: Option<LengthUnit>) -> Self {
+        let options = Self::default();
+        match unit {
+            Some(unit) => options.with_unit(unit),
+            None => options.with_extent(Some(ExtentRange::CELL)),
+        }
+    }
+
+    /// Sets the accepted size range (see [`ReadOptions::extent`]).
+    pub fn with_extent(mut self, extent: Option<ExtentRange>) -> Self {
+        self.extent = extent;
+        self
+    }
+
     /// Sets the length unit of the file's coordinates.
     pub fn with_unit(mut self, unit: LengthUnit) -> Self {
         self.unit = unit;
@@ -353,7 +436,35 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh, IoError> {
 
 /// Reads a mesh from `path` in the format named by the extension.
 pub fn read_mesh_with(path: &Path, options: &ReadOptions) -> Result<TriMesh, IoError> {
-    let format = Format::from_path(path)?;
+    let mesh = read_unchecked(path, options)?;
+    if let Some(range) = options.extent {
+        let extent = largest_extent(mesh.positions());
+        if !range.contains(extent) {
+            return Err(IoError::ImplausibleSize {
+                path: path.to_owned(),
+                extent,
+                unit: options.unit,
+                range,
+            });
+        }
+    }
+    Ok(mesh)
+}
+
+/// The largest extent of the bounding box of `positions` (0 for none).
+pub fn largest_extent(positions: &[Point3<f64>]) -> f64 {
+    let Some(first) = positions.first() else {
+        return 0.0;
+    };
+    let (lo, hi) = positions
+        .iter()
+        .fold((*first, *first), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+    (hi - lo).max()
+}
+
+/// [`read_mesh_with`] without the size check.
+fn read_unchecked(path: &Path, options: &ReadOptions) -> Result<TriMesh, IoError> {
+    let format = Format::readable_from_path(path)?;
     if format != Format::Comsol && (options.entities.is_some() || options.exterior) {
         // Ignoring them would silently import something other than what was asked for.
         return Err(IoError::InvalidOption {

@@ -1,4 +1,5 @@
-//! Stanford PLY (`.ply`) through ply-rs: ASCII or binary little-endian, with per-vertex data.
+//! Stanford PLY (`.ply`): ASCII or binary little-endian, with per-vertex data; ply-rs writes
+//! the ASCII form, [`read`] is erythro's own reader (clear errors with line and element).
 //!
 //! Written layout: `element vertex` with `double x, y, z` then one `double` property per
 //! point-data scalar and three (`name_x`, `name_y`, `name_z`) per vector; `element face`
@@ -6,17 +7,16 @@
 //! coordinates, `vertex_indices` or `vertex_index` lists of any integer type, and ASCII,
 //! binary little- or big-endian encodings; faces must be triangles.
 
-use crate::text::error;
-use crate::{Encoding, IoError, RawMesh, Surface, WriteOptions};
-use erythro_mesh::nalgebra::Point3;
-use ply_rs::parser::Parser;
+use crate::{Encoding, Surface, WriteOptions};
 use ply_rs::ply::{
     Addable, DefaultElement, ElementDef, Encoding as PlyEncoding, Ply, Property, PropertyDef,
     PropertyType, ScalarType,
 };
 use ply_rs::writer::Writer;
 use std::io::Write;
-use std::path::Path;
+
+mod read;
+pub(crate) use read::read;
 
 pub(crate) fn write(w: &mut dyn Write, s: &Surface, options: &WriteOptions) -> std::io::Result<()> {
     let mut ply = Ply::<DefaultElement>::new();
@@ -118,111 +118,4 @@ pub(crate) fn write(w: &mut dyn Write, s: &Surface, options: &WriteOptions) -> s
         }
     }
     Ok(())
-}
-
-pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<RawMesh, IoError> {
-    let parser = Parser::<DefaultElement>::new();
-    let ply = parser.read_ply(&mut &bytes[..]).map_err(|e| {
-        let message = e.to_string();
-        // ply-rs reports ASCII problems as "Line N: ..." with N the file's 1-based line.
-        let line = message
-            .strip_prefix("Line ")
-            .and_then(|r| r.split(':').next())
-            .and_then(|n| n.trim().parse::<usize>().ok())
-            .unwrap_or(0);
-        error(
-            path,
-            line,
-            format!("malformed PLY: {}", message.replace('\n', " ")),
-        )
-    })?;
-    let vertices = ply
-        .payload
-        .get("vertex")
-        .ok_or_else(|| error(path, 0, "PLY has no \"vertex\" element"))?;
-    let mut positions = Vec::with_capacity(vertices.len());
-    for (i, v) in vertices.iter().enumerate() {
-        let coord = |name: &str| {
-            v.get(name).and_then(scalar).ok_or_else(|| {
-                error(
-                    path,
-                    0,
-                    format!("PLY vertex {i} has no numeric property {name:?}"),
-                )
-            })
-        };
-        positions.push(Point3::new(coord("x")?, coord("y")?, coord("z")?));
-    }
-    let faces_in = ply
-        .payload
-        .get("face")
-        .ok_or_else(|| error(path, 0, "PLY has no \"face\" element"))?;
-    let mut faces = Vec::with_capacity(faces_in.len());
-    for (i, f) in faces_in.iter().enumerate() {
-        let list = f
-            .get("vertex_indices")
-            .or_else(|| f.get("vertex_index"))
-            .and_then(index_list)
-            .ok_or_else(|| {
-                error(
-                    path,
-                    0,
-                    format!("PLY face {i} has no integer list \"vertex_indices\""),
-                )
-            })?;
-        let tri: [i64; 3] = list.as_slice().try_into().map_err(|_| {
-            error(
-                path,
-                0,
-                format!(
-                    "PLY face {i} has {} vertices; only triangles are supported",
-                    list.len()
-                ),
-            )
-        })?;
-        let mut out = [0u32; 3];
-        for (o, &t) in out.iter_mut().zip(&tri) {
-            *o = u32::try_from(t)
-                .ok()
-                .filter(|&t| (t as usize) < positions.len())
-                .ok_or_else(|| {
-                    error(
-                        path,
-                        0,
-                        format!(
-                            "PLY face {i} refers to vertex {t}, but there are {} vertices",
-                            positions.len()
-                        ),
-                    )
-                })?;
-        }
-        faces.push(out);
-    }
-    Ok((positions, faces))
-}
-
-fn scalar(p: &Property) -> Option<f64> {
-    Some(match *p {
-        Property::Char(x) => x.into(),
-        Property::UChar(x) => x.into(),
-        Property::Short(x) => x.into(),
-        Property::UShort(x) => x.into(),
-        Property::Int(x) => x.into(),
-        Property::UInt(x) => x.into(),
-        Property::Float(x) => x.into(),
-        Property::Double(x) => x,
-        _ => return None,
-    })
-}
-
-fn index_list(p: &Property) -> Option<Vec<i64>> {
-    Some(match p {
-        Property::ListChar(v) => v.iter().map(|&x| x.into()).collect(),
-        Property::ListUChar(v) => v.iter().map(|&x| x.into()).collect(),
-        Property::ListShort(v) => v.iter().map(|&x| x.into()).collect(),
-        Property::ListUShort(v) => v.iter().map(|&x| x.into()).collect(),
-        Property::ListInt(v) => v.iter().map(|&x| x.into()).collect(),
-        Property::ListUInt(v) => v.iter().map(|&x| x.into()).collect(),
-        _ => return None,
-    })
 }

@@ -83,18 +83,7 @@ fn ply_float_coordinates_uint_lists_and_big_endian() {
     let (_d, path) = file("a.ply", text.as_bytes());
     is_octahedron(&read_mesh(&path).unwrap());
 
-    let mut bin = b"ply\nformat binary_big_endian 1.0\nelement vertex 6\nproperty double x\nproperty double y\nproperty double z\nelement face 8\nproperty list uchar int vertex_indices\nend_header\n".to_vec();
-    for v in octa_v {
-        for c in v {
-            bin.extend_from_slice(&c.to_be_bytes());
-        }
-    }
-    for f in octa_f {
-        bin.push(3);
-        for i in f {
-            bin.extend_from_slice(&(i as i32).to_be_bytes());
-        }
-    }
+    let bin = octa_ply_binary(true);
     let (_d, path) = file("b.ply", &bin);
     is_octahedron(&read_mesh(&path).unwrap());
 }
@@ -168,7 +157,7 @@ fn errors_name_file_line_and_problem() {
         (
             "q.ply",
             "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n",
-            "q.ply: PLY face 0 has 4 vertices",
+            "q.ply:14: PLY face 0 has 4 vertices",
         ),
         ("u.stl", "", "u.stl: malformed STL"),
     ];
@@ -193,4 +182,300 @@ fn errors_name_file_line_and_problem() {
     assert!(matches!(err, IoError::Mesh { .. }), "{err}");
     let open = read_mesh_with(&path, &ReadOptions::default().with_allow_open(true)).unwrap();
     assert_eq!(open.n_faces(), 1);
+}
+
+/// The octahedron as an ASCII PLY header (x, y, z as `float`) and body.
+fn octa_ply_ascii() -> (String, String) {
+    octa_ply_ascii_scaled(1.0)
+}
+
+/// [`octa_ply_ascii`] with the coordinates times `scale`.
+fn octa_ply_ascii_scaled(scale: f64) -> (String, String) {
+    let (octa_v, octa_f) = octa();
+    let header = "ply\nformat ascii 1.0\nelement vertex 6\nproperty float x\nproperty float y\nproperty float z\nelement face 8\nproperty list uchar int vertex_indices\nend_header\n";
+    let mut body = String::new();
+    for v in octa_v {
+        body += &format!("{} {} {}\n", v[0] * scale, v[1] * scale, v[2] * scale);
+    }
+    for f in octa_f {
+        body += &format!("3 {} {} {}\n", f[0], f[1], f[2]);
+    }
+    (header.to_owned(), body)
+}
+
+/// The octahedron as a binary PLY (doubles, `uchar int` lists), big- or little-endian.
+fn octa_ply_binary(big_endian: bool) -> Vec<u8> {
+    let (octa_v, octa_f) = octa();
+    let order = if big_endian { "big" } else { "little" };
+    let mut bin = format!("ply\nformat binary_{order}_endian 1.0\nelement vertex 6\nproperty double x\nproperty double y\nproperty double z\nelement face 8\nproperty list uchar int vertex_indices\nend_header\n").into_bytes();
+    let bytes8 = |c: f64| {
+        if big_endian {
+            c.to_be_bytes()
+        } else {
+            c.to_le_bytes()
+        }
+    };
+    let bytes4 = |i: i32| {
+        if big_endian {
+            i.to_be_bytes()
+        } else {
+            i.to_le_bytes()
+        }
+    };
+    for v in octa_v {
+        for c in v {
+            bin.extend_from_slice(&bytes8(c));
+        }
+    }
+    for f in octa_f {
+        bin.push(3);
+        for i in f {
+            bin.extend_from_slice(&bytes4(i as i32));
+        }
+    }
+    bin
+}
+
+/// Asserts that `message` contains every one of `words`.
+fn assert_has(message: &str, words: &[&str]) {
+    for w in words {
+        assert!(message.contains(w), "{w:?} not in {message:?}");
+    }
+}
+
+/// The parser's internals a message must not show: Debug structs, "Error:" tabs, typos.
+fn assert_clean(name: &str, message: &str) {
+    for leak in [
+        "Custom {",
+        "kind:",
+        "ParseError",
+        "LineCol",
+        "\tError",
+        "\\t",
+        "Couln't",
+        "Error:",
+        "InvalidInput",
+    ] {
+        assert!(!message.contains(leak), "{name}: {leak:?} in {message:?}");
+    }
+}
+
+#[test]
+fn ply_errors_are_clear_messages_with_the_file_line_and_element() {
+    let (header, body) = octa_ply_ascii();
+    let lines: Vec<&str> = body.lines().collect();
+    let with_line = |k: usize, line: &str| {
+        let mut b: Vec<&str> = lines.clone();
+        b[k] = line;
+        format!("{header}{}\n", b.join("\n"))
+    };
+    // (name, text, words the message must contain)
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "word.ply",
+            with_line(2, "0 one 0"),
+            vec![
+                "word.ply:12:",
+                "vertex 2",
+                "property \"y\"",
+                "\"one\"",
+                "float",
+            ],
+        ),
+        (
+            "short.ply",
+            with_line(1, "0 0"),
+            vec!["short.ply:11:", "vertex 1", "ends before property \"z\""],
+        ),
+        (
+            "long.ply",
+            with_line(7, "3 0 1 2 9"),
+            vec!["long.ply:17:", "face 1", "5 values on the line", "take 4"],
+        ),
+        (
+            "index.ply",
+            with_line(6, "3 0 1 200"),
+            vec!["index.ply:16:", "face 0", "200", "6 vertices"],
+        ),
+        (
+            "count.ply",
+            with_line(6, "300 0 1 2"),
+            vec![
+                "count.ply:16:",
+                "face 0",
+                "count of list",
+                "\"300\"",
+                "uchar",
+            ],
+        ),
+        (
+            "early.ply",
+            format!("{header}{}\n", lines[..10].join("\n")),
+            vec!["early.ply:", "ends early", "face 4", "8"],
+        ),
+        (
+            "extra.ply",
+            format!("{header}{body}3 0 1 2\n"),
+            vec![
+                "extra.ply:24:",
+                "more data than the header announces",
+                "6 vertex, 8 face",
+            ],
+        ),
+        (
+            "magic.ply",
+            format!("plx\n{}{body}", &header[4..]),
+            vec!["magic.ply:1:", "not a PLY file", "\"plx\""],
+        ),
+        (
+            "format.ply",
+            header.replace("ascii 1.0", "binary_middle_endian 1.0") + &body,
+            vec!["format.ply:2:", "binary_middle_endian"],
+        ),
+        (
+            "type.ply",
+            header.replace("property float y", "property real y") + &body,
+            vec!["type.ply:5:", "unknown property type \"real\""],
+        ),
+        (
+            "element.ply",
+            header.replace("element face 8", "element face eight") + &body,
+            vec!["element.ply:7:", "\"eight\"", "whole number"],
+        ),
+        (
+            "noend.ply",
+            header.replace("end_header\n", ""),
+            vec!["noend.ply:", "no end_header"],
+        ),
+        (
+            "orphan.ply",
+            header.replace("element vertex 6\n", "") + &body,
+            vec!["orphan.ply:3:", "before any element"],
+        ),
+        (
+            "quad.ply",
+            with_line(6, "4 0 1 2 3"),
+            vec!["quad.ply:16:", "PLY face 0 has 4 vertices"],
+        ),
+    ];
+    for (name, text, words) in &cases {
+        let (_d, path) = file(name, text.as_bytes());
+        let message = read_mesh(&path).unwrap_err().to_string();
+        assert_has(&message, words);
+        assert_clean(name, &message);
+    }
+    // Binary: the element and the byte where the file ends.
+    let bin = octa_ply_binary(false);
+    let header_len = bin.len() - 6 * 24 - 8 * 13;
+    let cut = &bin[..header_len + 6 * 24 + 2 * 13 + 5];
+    let (_d, path) = file("cut.ply", cut);
+    let message = read_mesh(&path).unwrap_err().to_string();
+    assert_has(
+        &message,
+        &[
+            "cut.ply: malformed PLY",
+            "ends early",
+            "face 2 of 8",
+            "item",
+        ],
+    );
+    assert_clean("cut.ply", &message);
+    let mut long = bin.clone();
+    long.extend_from_slice(&[1, 2, 3]);
+    let (_d, path) = file("long.ply", &long);
+    let message = read_mesh(&path).unwrap_err().to_string();
+    assert!(
+        message.contains("3 bytes after the last element"),
+        "{message}"
+    );
+    let mut negative = bin.clone();
+    negative[header_len + 6 * 24] = 0xff;
+    let negative = String::from_utf8_lossy(&negative)
+        .replace("list uchar int", "list char int")
+        .into_bytes();
+    let (_d, path) = file("negative.ply", &negative);
+    let message = read_mesh(&path).unwrap_err().to_string();
+    assert_clean("negative.ply", &message);
+    // Binary data that is not PLY at all.
+    let (_d, path) = file("noise.ply", &[0x89, b'P', b'N', b'G', 0, 1, 2, 3]);
+    let message = read_mesh(&path).unwrap_err().to_string();
+    assert!(
+        message.contains("noise.ply:1: malformed PLY: not a PLY file"),
+        "{message}"
+    );
+    // And the well-formed files still read.
+    is_octahedron(&read_mesh(&file("good.ply", &bin).1).unwrap());
+    let (header, body) = octa_ply_ascii();
+    is_octahedron(&read_mesh(&file("good.ply", (header + &body).as_bytes()).1).unwrap());
+}
+
+#[test]
+fn the_list_of_readable_formats_names_no_write_only_format() {
+    for name in ["cell.xyz", "cell"] {
+        let (_d, path) = file(name, b"anything");
+        let message = read_mesh(&path).unwrap_err().to_string();
+        assert!(
+            message.contains("ply, stl, obj, off or mphtxt"),
+            "{message}"
+        );
+        for write_only in ["vtk", "vtu", "dat"] {
+            assert!(!message.contains(write_only), "{write_only} in {message}");
+        }
+    }
+    for (name, format) in [("c.vtk", "VTK"), ("c.vtu", "VTU"), ("c.dat", "Tecplot")] {
+        let (_d, path) = file(name, b"anything");
+        let message = read_mesh(&path).unwrap_err().to_string();
+        assert!(
+            message.contains(&format!("writes {format} files but does not read them"))
+                && message.contains("it reads PLY, STL, OBJ, OFF and COMSOL .mphtxt"),
+            "{message}"
+        );
+    }
+    // Writing still knows every format.
+    let err = erythro_io::Format::from_path(std::path::Path::new("c.xyz")).unwrap_err();
+    assert!(err.to_string().contains("vtk, vtu, dat or mphtxt"), "{err}");
+}
+
+#[test]
+fn a_mesh_in_micrometres_read_as_metres_is_refused() {
+    use erythro_io::LengthUnit;
+    // The octahedron is 2 units across: 2 m read as metres, 2 um read as micrometres.
+    let (header, body) = octa_ply_ascii();
+    let (_d, path) = file("cell_um.ply", (header + &body).as_bytes());
+    let err = read_mesh_with(&path, &ReadOptions::for_cell(None)).unwrap_err();
+    assert!(matches!(err, IoError::ImplausibleSize { .. }), "{err}");
+    let message = err.to_string();
+    assert_has(
+        &message,
+        &[
+            "cell_um.ply",
+            "2.000e0 m across",
+            "read it with --unit um",
+            "--unit m",
+        ],
+    );
+    let um = read_mesh_with(&path, &ReadOptions::for_cell(Some(LengthUnit::Micrometre))).unwrap();
+    assert!((erythro_io::largest_extent(um.positions()) - 2e-6).abs() < 1e-18);
+    // An explicit unit m accepts the size on purpose; the library default checks nothing.
+    read_mesh_with(&path, &ReadOptions::for_cell(Some(LengthUnit::Metre))).unwrap();
+    read_mesh(&path).unwrap();
+    // Too small: nanometre coordinates read as metres (no unit of erythro's fits).
+    let (header, tiny) = octa_ply_ascii_scaled(1e-9);
+    let (_d, path) = file("tiny.ply", (header + &tiny).as_bytes());
+    let message = read_mesh_with(&path, &ReadOptions::for_cell(None))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains("2.000e-9 m across") && !message.contains("--unit um"),
+        "{message}"
+    );
+    // The unit suggested is one that brings the size into range, micrometres first.
+    for (scale, suggested) in [(4e-3, "--unit mm"), (0.25, "--unit um")] {
+        let (header, body) = octa_ply_ascii_scaled(scale);
+        let (_d, path) = file("scaled.ply", (header + &body).as_bytes());
+        let message = read_mesh_with(&path, &ReadOptions::for_cell(None))
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains(suggested), "{scale}: {message}");
+    }
 }
