@@ -113,12 +113,14 @@ impl Energy for Bending {
             // 1 - c = |n1 - n2|^2 / 2 and 1 + c = |n1 + n2|^2 / 2 for unit normals: each
             // is exact where c itself would cancel (a flat or a folded hinge).
             let one_plus_c = (0.5 * (n1 + n2).norm_squared()).max(FOLD_TOLERANCE);
-            let inv_cp = 1.0 / one_plus_c;
+            // One division for 1/(1 + c) and 1/L.
+            let inv = 1.0 / (one_plus_c * l);
+            let inv_cp = if l > 0.0 { inv * l } else { 1.0 / one_plus_c };
             let f = 0.5 * (n1 - n2).norm_squared() * inv_cp;
             sum += l * f;
             if let Some(g) = grad.as_deref_mut() {
                 if l > 0.0 {
-                    let dl = d * (0.5 * self.k_b * f / l);
+                    let dl = d * (0.5 * self.k_b * f * inv * one_plus_c);
                     g[i as usize] += dl;
                     g[j as usize] -= dl;
                 }

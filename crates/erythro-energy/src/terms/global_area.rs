@@ -64,28 +64,31 @@ impl Energy for GlobalArea {
         &self,
         x: &[Point3<f64>],
         grad: Option<&mut [Vector3<f64>]>,
-        _ws: &mut Workspace,
+        ws: &mut Workspace,
     ) -> (f64, Status) {
+        // 1/|N| of each face, kept for the gradient pass.
+        let inv_len = ws.scratch(self.faces.len());
         let mut area = 0.0;
         let mut status = Status::Ok;
-        for (f, &face) in self.faces.iter().enumerate() {
+        for (f, (&face, inv)) in self.faces.iter().zip(inv_len.iter_mut()).enumerate() {
             let (n, e1, e2) = face_normal(x, face);
-            area += 0.5 * n.norm();
-            if is_degenerate(&n, &e1, &e2) {
+            let len = n.norm();
+            area += 0.5 * len;
+            *inv = if is_degenerate(&n, &e1, &e2) {
                 status = status.and(Status::DegenerateFace { face: f });
-            }
+                0.0
+            } else {
+                1.0 / len
+            };
         }
         let r = (area - self.a0) / self.a0;
         let energy = 0.5 * self.k_area * self.a0 * r * r;
         // dE/dN = dE/dA n / 2 on each face.
         let half_de_da = 0.5 * self.k_area * r;
         if let Some(g) = grad {
-            for &face in &self.faces {
+            for (&face, &inv) in self.faces.iter().zip(inv_len.iter()) {
                 let (n, e1, e2) = face_normal(x, face);
-                if !is_degenerate(&n, &e1, &e2) {
-                    let w = n * (half_de_da / n.norm());
-                    add_normal_gradient(g, face, &e1, &e2, &w);
-                }
+                add_normal_gradient(g, face, &e1, &e2, &(n * (half_de_da * inv)));
             }
         }
         (energy, status)

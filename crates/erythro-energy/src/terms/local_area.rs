@@ -20,6 +20,8 @@ pub struct LocalArea {
     k_local: f64,
     faces: Vec<[u32; 3]>,
     a0: Vec<f64>,
+    /// 1 / A_n0 (1/m^2).
+    inv_a0: Vec<f64>,
 }
 
 impl LocalArea {
@@ -40,6 +42,7 @@ impl LocalArea {
             k_local: check_modulus("K_a", k_local)?,
             faces: mesh.faces().to_vec(),
             a0: reference.face_areas().to_vec(),
+            inv_a0: reference.face_areas().iter().map(|a| 1.0 / a).collect(),
         })
     }
 
@@ -62,10 +65,11 @@ impl Energy for LocalArea {
     ) -> (f64, Status) {
         let mut sum = 0.0;
         let mut status = Status::Ok;
-        for (f, (&face, &a0)) in self.faces.iter().zip(&self.a0).enumerate() {
+        let rest = self.a0.iter().zip(&self.inv_a0);
+        for (f, (&face, (&a0, &inv_a0))) in self.faces.iter().zip(rest).enumerate() {
             let (n, e1, e2) = face_normal(x, face);
             let len = n.norm();
-            let r = (0.5 * len - a0) / a0;
+            let r = 0.5 * len * inv_a0 - 1.0;
             sum += a0 * r * r;
             if is_degenerate(&n, &e1, &e2) {
                 status = status.and(Status::DegenerateFace { face: f });
