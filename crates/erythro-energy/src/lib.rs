@@ -45,6 +45,7 @@ mod error;
 mod kernel;
 mod model;
 mod moduli;
+pub mod physical;
 mod reference;
 mod status;
 pub mod terms;
