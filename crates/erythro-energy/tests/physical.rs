@@ -126,6 +126,7 @@ fn the_spring_network_has_the_mapped_shear_modulus() {
     let mesh = patch(40, 0.2e-6);
     let g = 1e-3;
     let shear = 2.0 * energy_density(&mesh, k_s, [[1.0, g], [0.0, 1.0]]) / (g * g);
+    eprintln!("shear test: mu / mu_mapped = {:.4}", shear / mu);
     assert!(
         (shear / mu - 1.0).abs() < 0.02,
         "shear: mu {shear:e} against {mu:e}"
@@ -134,6 +135,7 @@ fn the_spring_network_has_the_mapped_shear_modulus() {
     let eps = 1e-3;
     let w = energy_density(&mesh, k_s, [[1.0 + eps, 0.0], [0.0, 1.0]]);
     let stretch = 2.0 * w / (3.0 * eps * eps);
+    eprintln!("stretch test: mu / mu_mapped = {:.4}", stretch / mu);
     assert!(
         (stretch / mu - 1.0).abs() < 0.02,
         "stretch: mu {stretch:e} against {mu:e}"
