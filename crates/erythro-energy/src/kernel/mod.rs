@@ -28,7 +28,7 @@
 //! in blocks of [`W`] = 8 lanes, structure of arrays within a block, with zero-geometry
 //! ghosts padding the last block. The passes are written once against [`lanes::Isa`] and compiled
 //! per instruction set: AVX-512 or AVX2 with FMA where the CPU has them, portable code
-//! otherwise (`lanes`); the variants agree to round-off (tested in `tests/isa.rs`).
+//! otherwise (`lanes`); the variants agree to round-off (tested in `tests/parity.rs`).
 //!
 //! The parallel path runs the same passes on contiguous block ranges.
 

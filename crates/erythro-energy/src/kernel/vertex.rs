@@ -4,16 +4,14 @@
 //! A vertex has as many slots as strips and left-over faces touch it (2 to 4 at most
 //! vertices of a strip-covered mesh). The vertices are sorted into classes by that number
 //! n, and each class is summed by a loop with n fixed: no padding and no branch per slot.
-//! The sums are scalar. Blocks of eight consecutive vertices with eight-lane gathers, padded
-//! to the deepest vertex of the block, took 0.4 us longer at 774 nodes (`docs/model.md`,
-//! "Implementation").
+//! The sums are scalar: blocks of eight consecutive vertices with eight-lane gathers, padded
+//! to the deepest vertex of the block, were slower (`docs/performance.md`, "Measured and not
+//! kept").
 //!
 //! The vertices are cut into chunks of [`CHUNK`] consecutive vertices, classes within a
 //! chunk: each chunk's class loops read a nearby part of the corner gradients (on large
 //! meshes they no longer fit the cache), and the parallel path hands each chunk's slice of
-//! the output to a task. 64, 128, 256, 512 and 2,048 vertices per chunk measured the same
-//! at 774 nodes to within noise (10.85-11.0 us best); 256 was 1 % faster than 2,048 at
-//! 40,962 nodes.
+//! the output to a task. The chunk size matters little (`docs/performance.md`).
 
 use super::GradMode;
 use super::lanes::W;
