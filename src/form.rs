@@ -48,6 +48,14 @@ pub enum FormError {
     /// A plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
+    /// The output folder cannot be used (found before the run).
+    #[error("output folder {path}: {reason}")]
+    OutputFolder {
+        /// The folder.
+        path: PathBuf,
+        /// Why not.
+        reason: String,
+    },
     /// The output folder or a text output could not be written.
     #[error("{path}: {cause}")]
     Write {
@@ -106,12 +114,18 @@ pub fn initial_mesh(scene: &Scene) -> Result<TriMesh, FormError> {
         }
         MeshKind::File => {
             let unit = match s.unit.as_deref() {
-                Some("um") => LengthUnit::Micrometre,
-                Some("mm") => LengthUnit::Millimetre,
-                _ => LengthUnit::Metre,
+                None => None,
+                Some(u) => Some(u.parse::<LengthUnit>().map_err(|e| {
+                    FormError::Scene(SceneError::Invalid {
+                        origin: scene.name.clone(),
+                        key: "mesh.unit".into(),
+                        value: u.to_owned(),
+                        reason: e.to_string(),
+                    })
+                })?),
             };
             let path = s.path.as_deref().ok_or_else(|| missing("mesh.path"))?;
-            erythro_io::read_mesh_with(path, &ReadOptions::default().with_unit(unit))?
+            erythro_io::read_mesh_with(path, &ReadOptions::for_cell(unit))?
         }
     })
 }
@@ -294,6 +308,9 @@ pub struct Summary {
     pub wall_s: f64,
     /// The criterion that stopped the run.
     pub stopped_by: String,
+    /// Whether the run reached what the scene asked for ([`converged`]): `false` when it
+    /// was cut off by `stop.max_steps` (`erythro form` then exits with code 3).
+    pub converged: bool,
     /// Per-term and total energies, flattened into the JSON as `E_S` ... `E_total` (one
     /// key per term of the model).
     #[serde(flatten)]
@@ -337,6 +354,7 @@ impl Summary {
             force_evaluations: relaxed.outcome.n_gradient_evals,
             wall_s: relaxed.wall_s,
             stopped_by: stop_name(relaxed.outcome.stop).to_owned(),
+            converged: converged(&prepared.scene, relaxed.outcome.stop),
             energy: EnergyTerms::new(model, &e),
             backend: model.backend().name().to_owned(),
             max_force_n: relaxed.outcome.max_force,
@@ -366,14 +384,19 @@ impl Summary {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{}: {} nodes, {} ({} steps, {} force evaluations, {:.3} s), stopped by {}",
+            "{}: {} nodes, {} ({} steps, {} force evaluations, {:.3} s), stopped by {}{}",
             self.scene,
             self.nodes,
             self.method,
             self.steps,
             self.force_evaluations,
             self.wall_s,
-            self.stopped_by
+            self.stopped_by,
+            if self.converged {
+                ""
+            } else {
+                " (not converged)"
+            }
         );
         let _ = writeln!(
             s,
@@ -417,6 +440,27 @@ pub fn stop_name(stop: erythro_integrate::Stop) -> &'static str {
         Stop::MaxSteps => "max_steps",
         Stop::ModelTime => "model_time",
         Stop::RoundOff => "round_off",
+    }
+}
+
+/// Whether a run of `scene` that stopped by `stop` reached what the scene asked for.
+///
+/// - `force_tolerance`, `energy_change`: yes, a convergence criterion was met.
+/// - `round_off`: yes, the minimiser can resolve no further decrease of the energy (the
+///   same as the driver's own saddle check takes it).
+/// - `model_time`: yes when the scene sets no force or energy criterion, so that the model
+///   time is its end (the paper's 250 s of dynamics); no when it does, since that criterion
+///   was then not met in the time given.
+/// - `max_steps`: no, the run was cut off.
+pub fn converged(scene: &Scene, stop: erythro_integrate::Stop) -> bool {
+    use erythro_integrate::Stop;
+    let s = &scene.stop;
+    match stop {
+        Stop::ForceTolerance | Stop::EnergyChange | Stop::RoundOff => true,
+        Stop::ModelTime => {
+            s.max_force.is_none() && s.relative_force.is_none() && s.energy_change.is_none()
+        }
+        Stop::MaxSteps => false,
     }
 }
 
@@ -524,6 +568,71 @@ fn write_text(path: &Path, text: &str, written: &mut Written) -> Result<(), Form
     Ok(())
 }
 
+/// `history.csv`: energies and forces per sampled step.
+pub const HISTORY_CSV: &str = "history.csv";
+/// `energy.png`: the energy plot (with the history).
+pub const ENERGY_PNG: &str = "energy.png";
+/// `forces.png`: the force plot (with the history).
+pub const FORCES_PNG: &str = "forces.png";
+/// `cross_section.csv`: the section through the short axis and the Evans-Fung curve.
+pub const CROSS_SECTION_CSV: &str = "cross_section.csv";
+/// `cross_section.png`: its plot.
+pub const CROSS_SECTION_PNG: &str = "cross_section.png";
+/// `shape.png`: a shaded picture of the final cell.
+pub const SHAPE_PNG: &str = "shape.png";
+/// `summary.json`: always written.
+pub const SUMMARY_JSON: &str = "summary.json";
+
+/// The name of the final mesh in the format of extension `ext`: `cell.<ext>`.
+pub fn mesh_file_name(ext: &str) -> String {
+    format!("cell.{ext}")
+}
+
+/// Every file [`write_outputs`] will write for `scene` into `out_dir`, so that they can be
+/// checked before the run (none of them may be an input, for one).
+pub fn output_files(scene: &Scene, out_dir: &Path) -> Vec<PathBuf> {
+    let out = &scene.output;
+    let mut names: Vec<String> = out.mesh_formats.iter().map(|e| mesh_file_name(e)).collect();
+    let mut add = |wanted: bool, name: &str| {
+        if wanted {
+            names.push(name.to_owned());
+        }
+    };
+    add(out.history, HISTORY_CSV);
+    add(out.history && out.plots, ENERGY_PNG);
+    add(out.history && out.plots, FORCES_PNG);
+    add(out.cross_section, CROSS_SECTION_CSV);
+    add(out.cross_section && out.plots, CROSS_SECTION_PNG);
+    add(out.plots, SHAPE_PNG);
+    add(true, SUMMARY_JSON);
+    names.into_iter().map(|n| out_dir.join(n)).collect()
+}
+
+/// Makes sure the outputs can be written into `out_dir` before a run spends its time:
+/// creates the folder (and its parents) when missing, and writes and removes a probe file
+/// in it. Refuses an existing file that is not a folder, a parent that is a file, and a
+/// folder that cannot be written.
+pub fn prepare_out_dir(out_dir: &Path) -> Result<(), FormError> {
+    let refuse = |reason: String| FormError::OutputFolder {
+        path: out_dir.to_owned(),
+        reason,
+    };
+    if let Ok(meta) = std::fs::metadata(out_dir)
+        && !meta.is_dir()
+    {
+        return Err(refuse(
+            "it exists and is a file, not a folder: give another --out, or remove the file".into(),
+        ));
+    }
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| refuse(format!("the folder cannot be created: {e}")))?;
+    let probe = out_dir.join(format!(".erythro-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .map_err(|e| refuse(format!("the folder cannot be written: {e}")))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 /// Writes the outputs the scene asks for into `out_dir` (created if missing).
 pub fn write_outputs(
     prepared: &Prepared,
@@ -540,14 +649,14 @@ pub fn write_outputs(
         let data = force_point_data(&prepared.model, relaxed.mesh.positions());
         let options = WriteOptions::default().with_point_data(data);
         for ext in &out.mesh_formats {
-            let path = out_dir.join(format!("cell.{ext}"));
+            let path = out_dir.join(mesh_file_name(ext));
             erythro_io::write_mesh_with(&path, &relaxed.mesh, &options)?;
             written.files.push(path);
         }
     }
     if let Some(h) = relaxed.history.as_ref().filter(|_| out.history) {
         let csv = history_csv(h, &prepared.model);
-        write_text(&out_dir.join("history.csv"), &csv, &mut written)?;
+        write_text(&out_dir.join(HISTORY_CSV), &csv, &mut written)?;
         if out.plots {
             let t = time_axis(prepared.method, h);
             let series = |name: &str, f: &dyn Fn(&Sample<TermEnergies>) -> f64| {
@@ -568,7 +677,7 @@ pub fn write_outputs(
                         )
                         .collect(),
                 };
-            let path = out_dir.join("energy.png");
+            let path = out_dir.join(ENERGY_PNG);
             write_png(&path, &energy)?;
             written.files.push(path);
             let forces = Plot {
@@ -582,7 +691,7 @@ pub fn write_outputs(
                     series("mean |F|", &|s| s.mean_force),
                 ],
             };
-            let path = out_dir.join("forces.png");
+            let path = out_dir.join(FORCES_PNG);
             write_png(&path, &forces)?;
             written.files.push(path);
         }
@@ -597,7 +706,7 @@ pub fn write_outputs(
         for (x, z) in &ef {
             let _ = writeln!(csv, "evans_fung_1972,{x:e},{z:e}");
         }
-        write_text(&out_dir.join("cross_section.csv"), &csv, &mut written)?;
+        write_text(&out_dir.join(CROSS_SECTION_CSV), &csv, &mut written)?;
         if out.plots {
             let um = |v: &[(f64, f64)]| v.iter().map(|&(x, z)| (x * 1e6, z * 1e6)).collect();
             let plot = Plot {
@@ -614,13 +723,13 @@ pub fn write_outputs(
                     Series::line("Evans & Fung 1972", um(&ef)),
                 ],
             };
-            let path = out_dir.join("cross_section.png");
+            let path = out_dir.join(CROSS_SECTION_PNG);
             write_png(&path, &plot)?;
             written.files.push(path);
         }
     }
     if out.plots {
-        let path = out_dir.join("shape.png");
+        let path = out_dir.join(SHAPE_PNG);
         // Drawn in the principal frame, so the disc's short axis is vertical.
         let sh = &relaxed.shape;
         let framed: Vec<Point3<f64>> = relaxed
@@ -648,7 +757,7 @@ pub fn write_outputs(
     }
     let summary = Summary::new(prepared, relaxed);
     let json = serde_json::to_string_pretty(&summary).expect("a summary always serialises");
-    write_text(&out_dir.join("summary.json"), &(json + "\n"), &mut written)?;
+    write_text(&out_dir.join(SUMMARY_JSON), &(json + "\n"), &mut written)?;
     Ok((summary, written))
 }
 
@@ -697,13 +806,15 @@ pub fn history_csv(h: &History<TermEnergies>, model: &Model) -> String {
     csv
 }
 
-/// Runs a scene end to end and writes its outputs into `out_dir`.
+/// Runs a scene end to end and writes its outputs into `out_dir`, which is checked (and
+/// created) before the run ([`prepare_out_dir`]).
 pub fn form(
     scene: &Scene,
     out_dir: &Path,
     progress: Option<(&mut dyn Observer<TermEnergies>, u64)>,
 ) -> Result<(Summary, Written), FormError> {
     let prepared = prepare(scene)?;
+    prepare_out_dir(out_dir)?;
     let relaxed = relax(&prepared, progress)?;
     write_outputs(&prepared, &relaxed, out_dir)
 }

@@ -102,10 +102,15 @@ pub struct MeshSource {
     /// Sphere radius R (m) for generated meshes; the paper: 3.27e-6.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
-    /// Mesh file for `file` (any format erythro reads), relative to the working directory.
+    /// Mesh file for `file` (PLY, STL, OBJ, OFF or COMSOL `.mphtxt`). A relative path in a
+    /// scene file is relative to that file's folder; in a built-in scene, in
+    /// [`Scene::from_toml`] text and in a `--set mesh.path=...` override it is relative to
+    /// the working directory.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub path: Option<PathBuf>,
-    /// Length unit of the file's coordinates: `m` (default), `mm` or `um`.
+    /// Length unit of the file's coordinates: `m`, `mm` or `um`. When it is not given the
+    /// coordinates are read as metres and a mesh whose size is not a cell's (100 nm to 1 mm
+    /// across) is refused; a unit given is taken as meant.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
 }
@@ -261,6 +266,7 @@ impl Scene {
         name_or_path: &str,
         overrides: &[String],
     ) -> Result<(Self, String), SceneError> {
+        let mut folder = None;
         let (origin, text) = match BUILTIN_SCENES.iter().find(|(n, _)| *n == name_or_path) {
             Some((n, t)) => (format!("built-in scene {n}"), (*t).to_owned()),
             None => {
@@ -272,6 +278,7 @@ impl Scene {
                     path: path.to_owned(),
                     cause,
                 })?;
+                folder = path.parent().map(Path::to_path_buf);
                 (path.display().to_string(), text)
             }
         };
@@ -280,7 +287,18 @@ impl Scene {
         } else {
             apply_overrides(&origin, &text, overrides)?
         };
-        let scene = Self::from_toml(&origin, &text, &[])?;
+        let mut scene = Self::from_toml(&origin, &text, &[])?;
+        // A path written in a scene file is relative to that file; one typed in an override
+        // is relative to where it was typed.
+        let overridden = overrides.iter().any(|o| {
+            o.split_once('=')
+                .is_some_and(|(k, _)| k.trim() == "mesh.path")
+        });
+        if let (Some(folder), Some(path), false) = (folder, &scene.mesh.path, overridden)
+            && path.is_relative()
+        {
+            scene.mesh.path = Some(folder.join(path));
+        }
         Ok((scene, text))
     }
 
@@ -327,6 +345,16 @@ impl Scene {
                     "a modulus must be finite and >= 0 (0 switches the term off)",
                 ));
             }
+        }
+        if [m.k_s, m.k_b, m.k_area, m.k_local, m.k_v]
+            .iter()
+            .all(|&k| k == 0.0)
+        {
+            return Err(bad(
+                "model.K_S, model.K_B, model.K_A, model.K_a and model.K_V",
+                &0,
+                "every modulus is 0, so there is no energy to relax: give at least one a value > 0",
+            ));
         }
         if let Some(b) = &m.backend
             && let Err(reason) = b.parse::<erythro_energy::Backend>()
@@ -448,6 +476,15 @@ impl Scene {
             {
                 return Err(bad(key, &v, "must be finite and > 0"));
             }
+        }
+        if let Some(r) = s.relative_force
+            && r >= 1.0
+        {
+            return Err(bad(
+                "stop.relative_force",
+                &r,
+                "must be < 1: it is the fraction of the initial max |F| to fall below, and a fraction of 1 or more is met before the first step",
+            ));
         }
         if s.max_steps == 0 {
             return Err(bad("stop.max_steps", &0, "must be at least 1"));

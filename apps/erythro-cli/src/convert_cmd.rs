@@ -1,6 +1,7 @@
 //! `erythro convert`: reads a mesh in one format and writes it in another, both chosen by
 //! the file extension.
 
+use crate::{RunFailed, check_output};
 use anyhow::Context;
 use erythro_io::{Encoding, Format, LengthUnit, ReadOptions, WriteOptions};
 use std::io::Write;
@@ -15,9 +16,11 @@ pub struct ConvertArgs {
     /// Written atomically: on any error no file is left here.
     pub output: PathBuf,
     /// Length unit of the input's coordinates, converted to metres: m, mm or um (COMSOL
-    /// writes model units, often um). Default m.
-    #[arg(long, default_value = "m", value_name = "UNIT")]
-    pub unit: LengthUnit,
+    /// writes model units, often um). Without it they are read as metres and a mesh that is
+    /// not 100 nm to 1 mm across is refused (a file in micrometres read as metres);
+    /// `--unit m` accepts any size on purpose.
+    #[arg(long, value_name = "UNIT")]
+    pub unit: Option<LengthUnit>,
     /// Length unit of the written coordinates: m, mm or um. Default m (SI).
     #[arg(long, default_value = "m", value_name = "UNIT")]
     pub out_unit: LengthUnit,
@@ -35,14 +38,29 @@ pub struct ConvertArgs {
     /// Write PLY and STL as text instead of binary.
     #[arg(long)]
     pub ascii: bool,
+    /// Allow the output to be the input file itself (`convert m.off m.off --in-place`),
+    /// replaced once it is read; without it that is refused.
+    #[arg(long)]
+    pub in_place: bool,
 }
 
 /// Runs `erythro convert`.
 pub fn run(args: ConvertArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
-    // Check the output format before reading, so a typo costs nothing.
+    // Check the output before reading, so a typo costs nothing.
     let out_format = Format::from_path(&args.output)?;
-    let mut read = ReadOptions::default()
-        .with_unit(args.unit)
+    check_output(&args.output, &[&args.input], args.in_place).with_context(|| {
+        format!(
+            "convert {} {}{}",
+            args.input.display(),
+            args.output.display(),
+            if args.in_place {
+                ""
+            } else {
+                " (--in-place replaces the input on purpose)"
+            }
+        )
+    })?;
+    let mut read = ReadOptions::for_cell(args.unit)
         .with_allow_open(args.allow_open)
         .with_exterior(args.exterior);
     read.entities = args.entities.clone();
@@ -54,7 +72,8 @@ pub fn run(args: ConvertArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         } else {
             Encoding::Binary
         });
-    erythro_io::write_mesh_with(&args.output, &mesh, &write)?;
+    erythro_io::write_mesh_with(&args.output, &mesh, &write)
+        .context(RunFailed("writing the converted mesh".into()))?;
     writeln!(
         stdout,
         "read {}: {} vertices, {} triangles, {} surface",
@@ -66,9 +85,9 @@ pub fn run(args: ConvertArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     .context("writing the report")?;
     writeln!(
         stdout,
-        "wrote {} ({:?}, coordinates in {})",
+        "wrote {} ({}, coordinates in {})",
         args.output.display(),
-        out_format,
+        out_format.name(),
         args.out_unit
     )
     .context("writing the report")?;

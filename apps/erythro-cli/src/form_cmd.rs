@@ -1,12 +1,15 @@
 //! `erythro form`: relax a scene's sphere into the cell and write the paper's outputs.
 
+use crate::{NotConverged, RunFailed, check_output};
 use anyhow::Context;
 use erythro::Scene;
 use erythro::energy::TermEnergies;
 use erythro::integrate::{Observer, Sample};
+use erythro::io::LengthUnit;
+use erythro::scene::MeshKind;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// Arguments of `erythro form`.
@@ -24,14 +27,17 @@ pub struct FormArgs {
     /// Shortcut for the initial (and reference) mesh: a mesh file.
     #[arg(long)]
     pub mesh: Option<PathBuf>,
-    /// Unit of the `--mesh` file's coordinates: m, mm or um.
-    #[arg(long, requires = "mesh")]
-    pub unit: Option<String>,
+    /// Unit of the `--mesh` file's coordinates: m, mm or um. Without it they are read as
+    /// metres and a mesh that is not 100 nm to 1 mm across is refused (a file in
+    /// micrometres read as metres); `--unit m` accepts any size on purpose.
+    #[arg(long, requires = "mesh", value_name = "UNIT")]
+    pub unit: Option<LengthUnit>,
     /// Shortcut for `--set model.backend=NAME`: `auto` (the fused kernel for the paper's
     /// terms), `reference` (every term by its reference implementation) or `fused`.
     #[arg(long, value_name = "NAME")]
     pub backend: Option<String>,
-    /// Output folder.
+    /// Output folder, created when missing. Checked before the run: it must be a folder
+    /// (or creatable) and writable, and none of the files written into it may be an input.
     #[arg(long, default_value = "erythro-out")]
     pub out: PathBuf,
     /// No progress bar and no summary for a person (summary.json is still written).
@@ -54,7 +60,9 @@ pub fn scene_of(args: &FormArgs) -> anyhow::Result<Scene> {
     if let Some(mesh) = &args.mesh {
         set.push("mesh.kind=file".into());
         set.push(format!("mesh.path={:?}", mesh.display().to_string()));
-        set.push(format!("mesh.unit={}", args.unit.as_deref().unwrap_or("m")));
+        if let Some(unit) = args.unit {
+            set.push(format!("mesh.unit={unit}"));
+        }
     }
     Ok(Scene::load(&args.scene, &set)?)
 }
@@ -130,9 +138,16 @@ impl Observer<TermEnergies> for Progress {
     }
 }
 
-/// Runs `erythro form`.
+/// Runs `erythro form`: loads the scene and its mesh, checks the outputs, relaxes and
+/// writes. Errors before the relaxation are refused input (exit code 2), during it or
+/// while writing a failed run (1); a run cut off by `stop.max_steps` writes its outputs and
+/// then returns [`NotConverged`] (3).
 pub fn run(args: FormArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let scene = scene_of(&args)?;
+    let context = || format!("scene {}", scene.name);
+    let prepared = erythro::form::prepare(&scene).with_context(context)?;
+    check_outputs(&scene, &args)?;
+    erythro::form::prepare_out_dir(&args.out).with_context(context)?;
     let mut progress = (!args.quiet).then(|| Progress::new(&scene));
     let stride = if scene.stop.max_time.is_some() {
         1000
@@ -142,11 +157,13 @@ pub fn run(args: FormArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let observer = progress
         .as_mut()
         .map(|p| (p as &mut dyn Observer<TermEnergies>, stride));
-    let result = erythro::form(&scene, &args.out, observer);
+    let result = erythro::form::relax(&prepared, observer);
     if let Some(p) = &progress {
         p.bar.finish_and_clear();
     }
-    let (summary, written) = result.with_context(|| format!("scene {}", scene.name))?;
+    let relaxed = result.with_context(|| RunFailed(context()))?;
+    let (summary, written) = erythro::form::write_outputs(&prepared, &relaxed, &args.out)
+        .with_context(|| RunFailed(format!("{}: writing the outputs", context())))?;
     if args.json {
         writeln!(stdout, "{}", serde_json::to_string_pretty(&summary)?)?;
     } else if !args.quiet {
@@ -157,6 +174,39 @@ pub fn run(args: FormArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
             written.files.len(),
             args.out.display()
         )?;
+    }
+    if !summary.converged {
+        return Err(NotConverged(format!(
+            "scene {}: not converged: stopped by {} after {} steps with max |F| {:.3e} N; \
+             the outputs in {} are of that state (summary.json: \"converged\": false); \
+             raise stop.max_steps or loosen the stop criterion",
+            scene.name,
+            summary.stopped_by,
+            summary.steps,
+            summary.max_force_n,
+            args.out.display()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// Refuses, before the run, an output file that is one of the run's inputs (the scene
+/// file, the mesh file), a link, a folder or read-only ([`check_output`]).
+fn check_outputs(scene: &Scene, args: &FormArgs) -> anyhow::Result<()> {
+    let scene_file = Path::new(&args.scene);
+    let mut inputs: Vec<&Path> = Vec::new();
+    if scene_file.is_file() {
+        inputs.push(scene_file);
+    }
+    if scene.mesh.kind == MeshKind::File
+        && let Some(mesh) = &scene.mesh.path
+    {
+        inputs.push(mesh);
+    }
+    for file in erythro::form::output_files(scene, &args.out) {
+        check_output(&file, &inputs, false)
+            .with_context(|| format!("--out {}", args.out.display()))?;
     }
     Ok(())
 }

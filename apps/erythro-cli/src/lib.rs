@@ -12,10 +12,57 @@ pub mod energy_cmd;
 pub mod form_cmd;
 pub mod measure_cmd;
 pub mod mesh_cmd;
+pub mod output_guard;
 pub mod scene_cmd;
 
-/// Exit code for bad input or a failed run (clap's usage errors also use 2).
+pub use output_guard::check_output;
+
+/// Exit code of a run that failed after its inputs were accepted: the method broke down,
+/// or an output could not be written ([`RunFailed`]).
+pub const EXIT_RUN_FAILED: u8 = 1;
+
+/// Exit code of refused input, as clap uses for a usage error: the command line, a scene,
+/// an input file, or an output path found unusable before any work.
 pub const EXIT_FAILURE: u8 = 2;
+
+/// Exit code of `erythro form` when the run ended without converging (cut off by
+/// `stop.max_steps`); its outputs are written, and summary.json says `"converged": false`.
+pub const EXIT_NOT_CONVERGED: u8 = 3;
+
+/// Context that marks an error as a failure of the work itself, after the inputs were
+/// accepted: exit code [`EXIT_RUN_FAILED`]. Its text says what was being done.
+#[derive(Debug)]
+pub struct RunFailed(pub String);
+
+impl std::fmt::Display for RunFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// The error of a run that ended without converging: exit code [`EXIT_NOT_CONVERGED`].
+#[derive(Debug)]
+pub struct NotConverged(pub String);
+
+impl std::fmt::Display for NotConverged {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for NotConverged {}
+
+/// The exit code for `err`: [`EXIT_NOT_CONVERGED`], [`EXIT_RUN_FAILED`] when marked so,
+/// [`EXIT_FAILURE`] (refused input) otherwise.
+pub fn exit_code(err: &anyhow::Error) -> u8 {
+    if err.downcast_ref::<NotConverged>().is_some() {
+        EXIT_NOT_CONVERGED
+    } else if err.downcast_ref::<RunFailed>().is_some() {
+        EXIT_RUN_FAILED
+    } else {
+        EXIT_FAILURE
+    }
+}
 
 /// The erythro command line.
 #[derive(Debug, Parser)]
@@ -71,8 +118,9 @@ pub fn run(cli: Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
     }
 }
 
-/// Runs the process's command line and returns its exit code: 0 on success, 2 with a
-/// message on stderr naming what is wrong otherwise.
+/// Runs the process's command line and returns its exit code (README.md, "Exit codes"):
+/// 0 on success; otherwise a message on stderr naming what is wrong and [`exit_code`]'s 1
+/// (the run failed), 2 (refused input; clap's usage errors too) or 3 (not converged).
 pub fn main_entry() -> std::process::ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -89,7 +137,7 @@ pub fn main_entry() -> std::process::ExitCode {
         Err(e) => {
             let _ = lock.flush();
             eprintln!("error: {e:#}");
-            std::process::ExitCode::from(EXIT_FAILURE)
+            std::process::ExitCode::from(exit_code(&e))
         }
     }
 }

@@ -2,6 +2,7 @@
 //! biconcavity, distance to Evans-Fung).
 
 use anyhow::Context;
+use erythro_io::{LengthUnit, ReadOptions};
 use erythro_mesh::{Shape, measure};
 use std::io::Write;
 use std::path::PathBuf;
@@ -9,8 +10,13 @@ use std::path::PathBuf;
 /// Arguments of `erythro measure`.
 #[derive(Debug, clap::Args)]
 pub struct MeasureArgs {
-    /// The mesh file (format by extension: .ply, .stl, .obj, .off, COMSOL .mphtxt, ...).
+    /// The mesh file (format by extension: .ply, .stl, .obj, .off or COMSOL .mphtxt).
     pub mesh: PathBuf,
+    /// Length unit of the file's coordinates: m, mm or um. Without it they are read as
+    /// metres and a mesh that is not 100 nm to 1 mm across is refused (a file in
+    /// micrometres read as metres); `--unit m` accepts any size on purpose.
+    #[arg(long, value_name = "UNIT")]
+    pub unit: Option<LengthUnit>,
     /// Print the numbers as one JSON object (SI units).
     #[arg(long)]
     pub json: bool,
@@ -74,8 +80,8 @@ impl MeasureReport {
 
 /// Runs `erythro measure`.
 pub fn run(args: MeasureArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
-    let mesh = erythro_io::read_mesh(&args.mesh)
-        .with_context(|| format!("cannot read the mesh {}", args.mesh.display()))?;
+    // The reader's errors name the file.
+    let mesh = erythro_io::read_mesh_with(&args.mesh, &ReadOptions::for_cell(args.unit))?;
     let shape =
         measure(&mesh).with_context(|| format!("cannot measure {}", args.mesh.display()))?;
     let r = MeasureReport::new(&shape, args.profile);

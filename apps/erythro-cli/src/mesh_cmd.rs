@@ -1,6 +1,7 @@
 //! `erythro mesh`: generates a sphere (uniform or geodesic) or an Evans-Fung disc, writes it
 //! and prints its statistics.
 
+use crate::{RunFailed, check_output};
 use anyhow::Context;
 use erythro_mesh::{EvansFung, TriMesh, evans_fung, geodesic, uniform_sphere};
 use std::io::Write;
@@ -93,6 +94,10 @@ impl MeshStats {
 
 /// Runs `erythro mesh`.
 pub fn run(args: MeshArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    if let Some(path) = &args.output {
+        erythro_io::Format::from_path(path)?;
+        check_output(path, &[], false)?;
+    }
     let (mesh, what) = if let Some((m, n)) = args.geodesic {
         let mesh = geodesic(m, n, args.radius)
             .with_context(|| format!("cannot make the geodesic sphere ({m}, {n})"))?;
@@ -118,7 +123,7 @@ pub fn run(args: MeshArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     };
     if let Some(path) = &args.output {
         erythro_io::write_mesh(path, &mesh)
-            .with_context(|| format!("cannot write the mesh to {}", path.display()))?;
+            .with_context(|| RunFailed(format!("cannot write the mesh to {}", path.display())))?;
     }
     let s = MeshStats::of(&mesh);
     if args.json {

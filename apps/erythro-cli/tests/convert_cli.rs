@@ -74,7 +74,9 @@ fn comsol_volume_mesh_needs_the_exterior() {
         "{err}"
     );
     assert!(!out.exists());
-    let (code, stdout, err) = erythro(&["convert", s(&mesh_1), s(&out), "--exterior"]);
+    // deal.II's files are in model units; as metres they would be 35 m across.
+    let (code, stdout, err) =
+        erythro(&["convert", s(&mesh_1), s(&out), "--exterior", "--unit", "um"]);
     assert_eq!(code, 0, "{err}");
     assert!(
         stdout.contains("521 vertices, 1038 triangles, closed"),
@@ -100,7 +102,14 @@ fn open_comsol_surface_only_with_allow_open() {
         "{err}"
     );
     assert!(!out.exists());
-    let (code, stdout, err) = erythro(&["convert", s(&tri3d), s(&out), "--allow-open"]);
+    let (code, stdout, err) = erythro(&[
+        "convert",
+        s(&tri3d),
+        s(&out),
+        "--allow-open",
+        "--unit",
+        "um",
+    ]);
     assert_eq!(code, 0, "{err}");
     assert!(
         stdout.contains("8277 vertices, 16308 triangles, open"),
@@ -181,10 +190,132 @@ fn bad_arguments_exit_2() {
     assert_eq!(code, 2);
     assert!(err.contains("COMSOL .mphtxt files only"), "{err}");
     let vtk = dir.path().join("octa.vtk");
-    let (code, _, err) = erythro(&["convert", s(&obj), s(&vtk)]);
+    let (code, _, err) = erythro(&["convert", s(&obj), s(&vtk), "--unit", "um"]);
     assert_eq!(code, 0, "{err}");
     let (code, _, err) = erythro(&["convert", s(&vtk), s(&dir.path().join("x.ply"))]);
     assert_eq!(code, 2);
     assert!(err.contains("does not read"), "{err}");
     assert!(!dir.path().join("x.ply").exists());
+}
+
+#[test]
+fn a_mesh_in_micrometres_read_as_metres_is_refused_by_every_command_that_reads_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("octa_um.obj");
+    std::fs::write(&obj, OCTA_UM).unwrap();
+    let ply = dir.path().join("out.ply");
+    let out = dir.path().join("res");
+    let refused: [Vec<&str>; 3] = [
+        vec!["measure", s(&obj)],
+        vec!["convert", s(&obj), s(&ply)],
+        vec!["form", "--mesh", s(&obj), "--out", s(&out), "-q"],
+    ];
+    for args in &refused {
+        let (code, stdout, err) = erythro(args);
+        assert_eq!(code, 2, "{args:?}: {stdout} {err}");
+        for w in ["octa_um.obj", "2.000e0 m across", "--unit um"] {
+            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
+        }
+    }
+    assert!(!ply.exists() && !out.exists());
+    // --unit um reads it as the cell it is; --unit m accepts 2 m on purpose.
+    let (code, stdout, err) = erythro(&["measure", s(&obj), "--unit", "um", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let m: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(
+        (m["diameter_m"].as_f64().unwrap() - 2e-6).abs() < 1e-9,
+        "{m}"
+    );
+    let (code, _, err) = erythro(&["measure", s(&obj), "--unit", "m"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = erythro(&["convert", s(&obj), s(&ply), "--unit", "um"]);
+    assert_eq!(code, 0, "{err}");
+    // A scene's mesh.kind = "file" without mesh.unit is checked the same way.
+    let scene = dir.path().join("cell.toml");
+    let (_, paper, _) = erythro(&["scene", "show", "paper"]);
+    let file_mesh = "[mesh]\nkind = \"file\"\npath = \"octa_um.obj\"\n";
+    let text = paper.replace(
+        "[mesh]\nkind = \"uniform\"\nnodes = 774\nradius = 3.27e-6\n",
+        file_mesh,
+    );
+    assert!(text.contains(file_mesh), "{text}");
+    std::fs::write(&scene, text).unwrap();
+    let (code, _, err) = erythro(&["form", "--scene", s(&scene), "--out", s(&out), "-q"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("2.000e0 m across") && err.contains("mesh.unit = \"um\""),
+        "{err}"
+    );
+}
+
+#[test]
+fn convert_refuses_to_write_over_its_own_input_unless_in_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let off = dir.path().join("m.off");
+    let obj = dir.path().join("m.obj");
+    std::fs::write(&obj, OCTA_UM).unwrap();
+    let (code, _, err) = erythro(&["convert", s(&obj), s(&off), "--unit", "um"]);
+    assert_eq!(code, 0, "{err}");
+    let before = std::fs::read(&off).unwrap();
+    // The same file under another spelling, and through a hard link, is the input.
+    let dotted = dir.path().join(".").join("m.off");
+    let linked = dir.path().join("hard.off");
+    std::fs::hard_link(&off, &linked).unwrap();
+    for target in [&off, &dotted, &linked] {
+        let (code, _, err) = erythro(&["convert", s(&off), s(target)]);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("refusing to write over an input") && err.contains("--in-place"),
+            "{err}"
+        );
+        assert_eq!(std::fs::read(&off).unwrap(), before);
+    }
+    let (code, _, err) = erythro(&["convert", s(&off), s(&off), "--in-place", "--ascii"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(erythro_io::read_mesh(&off).unwrap().n_vertices(), 6);
+}
+
+#[test]
+fn outputs_are_never_written_through_a_link_over_a_read_only_file_or_onto_a_folder() {
+    use erythro_cli::check_output;
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("m.obj");
+    std::fs::write(&obj, OCTA_UM).unwrap();
+    let kept = dir.path().join("kept.ply");
+    std::fs::write(&kept, "keep me").unwrap();
+    let link = dir.path().join("link.ply");
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&kept, &link).unwrap();
+    let read_only = dir.path().join("ro.ply");
+    std::fs::write(&read_only, "read only").unwrap();
+    let mut perms = std::fs::metadata(&read_only).unwrap().permissions();
+    perms.set_readonly(true);
+    std::fs::set_permissions(&read_only, perms).unwrap();
+    let folder = dir.path().join("folder.ply");
+    std::fs::create_dir(&folder).unwrap();
+    let cases: Vec<(&Path, &str)> = vec![
+        #[cfg(unix)]
+        (&link, "symbolic link"),
+        (&read_only, "read-only"),
+        (&folder, "is a folder"),
+    ];
+    for (target, words) in &cases {
+        let e = check_output(target, &[], false).unwrap_err().to_string();
+        assert!(e.contains(words), "{e}");
+        let e = check_output(target, &[&obj], true).unwrap_err().to_string();
+        assert!(e.contains(words), "in place: {e}");
+        for args in [
+            vec!["convert", s(&obj), s(target), "--unit", "um"],
+            vec!["mesh", "--nodes", "50", "-o", s(target)],
+        ] {
+            let (code, stdout, err) = erythro(&args);
+            assert_eq!(code, 2, "{args:?}: {err}");
+            assert!(err.contains(words) && stdout.is_empty(), "{args:?}: {err}");
+        }
+    }
+    assert_eq!(std::fs::read_to_string(&kept).unwrap(), "keep me");
+    assert_eq!(std::fs::read_to_string(&read_only).unwrap(), "read only");
+    // A new file, and an existing writable one that is no input, pass.
+    check_output(&dir.path().join("new.ply"), &[&obj], false).unwrap();
+    check_output(&kept, &[&obj], false).unwrap();
 }

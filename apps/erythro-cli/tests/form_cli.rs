@@ -136,3 +136,203 @@ fn an_open_or_missing_input_mesh_exits_with_code_2() {
     fails_with(&["form", "--mesh", "open.off"], d, &["open.off", "open"]);
     fails_with(&["form", "--mesh", "absent.ply"], d, &["absent.ply"]);
 }
+
+/// `form -q` of `scene` on 162 nodes with these extra overrides.
+fn small_scene<'a>(scene: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["form", "-q", "--scene", scene, "--set", "mesh.nodes=162"];
+    for e in extra {
+        args.extend(["--set", e]);
+    }
+    args
+}
+
+/// [`small_scene`] of the paper scene.
+fn small_form<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    small_scene("paper", extra)
+}
+
+fn summary(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn a_run_stopped_by_max_steps_exits_3_and_its_summary_says_not_converged() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let dynamics = ["method.dt=4e-3", "stop.max_time=0.2"];
+    let dynamics_with_force = [
+        "method.dt=4e-3",
+        "stop.max_time=0.2",
+        "stop.max_force=1e-30",
+    ];
+    // (scene, overrides, exit code, stopped by, converged)
+    let cases: [(&str, &[&str], i32, &str, bool); 4] = [
+        ("paper", &["stop.max_steps=5"], 3, "max_steps", false),
+        (
+            "paper",
+            &["stop.relative_force=1e-3"],
+            0,
+            "force_tolerance",
+            true,
+        ),
+        // Dynamics that reach their model time with no force criterion: the scene's end.
+        ("paper-dynamics", &dynamics, 0, "model_time", true),
+        // With a force criterion too, reaching the model time first means it was not met.
+        (
+            "paper-dynamics",
+            &dynamics_with_force,
+            3,
+            "model_time",
+            false,
+        ),
+    ];
+    for (scene, extra, expected, stopped_by, converged) in cases {
+        let (code, _, err) = erythro(&small_scene(scene, extra), d);
+        assert_eq!(code, expected, "{scene} {extra:?}: {err}");
+        let s = summary(&d.join("erythro-out"));
+        assert_eq!(
+            (s["stopped_by"].as_str(), s["converged"].as_bool()),
+            (Some(stopped_by), Some(converged)),
+            "{scene} {extra:?}"
+        );
+        if !converged {
+            assert!(
+                err.contains("not converged") && err.contains(stopped_by),
+                "{scene} {extra:?}: {err}"
+            );
+        }
+    }
+    // --json still prints the summary, and the exit code still says it.
+    let (code, out, _) = erythro(
+        &[&small_form(&["stop.max_steps=5"])[..], &["--json"]].concat(),
+        d,
+    );
+    assert_eq!(code, 3);
+    assert!(out.contains("\"converged\": false"), "{out}");
+}
+
+#[test]
+fn what_cannot_converge_is_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    fails_with(
+        &[
+            "form",
+            "--set",
+            "model.K_S=0",
+            "--set",
+            "model.K_B=0",
+            "--set",
+            "model.K_A=0",
+            "--set",
+            "model.K_a=0",
+            "--set",
+            "model.K_V=0",
+        ],
+        d,
+        &["model.K_S", "model.K_V", "every modulus is 0"],
+    );
+    for r in ["1", "2.5"] {
+        fails_with(
+            &["form", "--set", &format!("stop.relative_force={r}")],
+            d,
+            &["stop.relative_force", "must be < 1"],
+        );
+    }
+}
+
+#[test]
+fn form_checks_its_output_folder_before_computing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("taken"), "a file").unwrap();
+    // A run that would take minutes if it started: the error must come at once.
+    let slow = [
+        "form",
+        "-q",
+        "--scene",
+        "paper-dynamics",
+        "--set",
+        "method.dt=1e-5",
+    ];
+    for (out, words) in [
+        (
+            "taken",
+            &["output folder taken", "is a file, not a folder"][..],
+        ),
+        (
+            "taken/sub",
+            &["output folder taken/sub", "cannot be created"][..],
+        ),
+    ] {
+        let start = std::time::Instant::now();
+        let (code, stdout, err) = erythro(&[&slow[..], &["--out", out]].concat(), d);
+        assert_eq!(code, 2, "{out}: {err}");
+        for w in words {
+            assert!(err.contains(w), "{out}: {w:?} not in {err}");
+        }
+        assert!(stdout.is_empty(), "{stdout}");
+        assert!(
+            start.elapsed().as_secs() < 60,
+            "{out}: the run was not refused before it began"
+        );
+    }
+    assert_eq!(std::fs::read_to_string(d.join("taken")).unwrap(), "a file");
+    // A mesh given from a previous output folder would be overwritten by cell.ply.
+    let (code, _, err) = erythro(&small_form(&["stop.relative_force=1e-2"]), d);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = erythro(
+        &[
+            "form",
+            "-q",
+            "--mesh",
+            "erythro-out/cell.ply",
+            "--set",
+            "stop.relative_force=1e-2",
+        ],
+        d,
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("cell.ply") && err.contains("refusing to write over an input"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_scene_files_mesh_path_is_relative_to_the_scene_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("scenes")).unwrap();
+    let (code, _, err) = erythro(&["mesh", "--nodes", "162", "-o", "scenes/sphere.ply"], d);
+    assert_eq!(code, 0, "{err}");
+    let (_, paper, _) = erythro(&["scene", "show", "paper"], d);
+    let text = paper.replace(
+        "kind = \"uniform\"\nnodes = 774\nradius = 3.27e-6",
+        "kind = \"file\"\npath = \"sphere.ply\"",
+    );
+    std::fs::write(d.join("scenes/from_file.toml"), text).unwrap();
+    let args = [
+        "form",
+        "-q",
+        "--scene",
+        "scenes/from_file.toml",
+        "--set",
+        "stop.relative_force=1e-2",
+    ];
+    let (code, _, err) = erythro(&args, d);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(summary(&d.join("erythro-out"))["nodes"], 162);
+    // A path given with --set is relative to the working directory, where it was typed.
+    let (code, _, err) = erythro(&[&args[..], &["--set", "mesh.path=sphere.ply"]].concat(), d);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("sphere.ply") && !err.contains("scenes/sphere.ply"),
+        "{err}"
+    );
+    let (code, _, err) = erythro(
+        &[&args[..], &["--set", "mesh.path=scenes/sphere.ply"]].concat(),
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+}

@@ -525,23 +525,26 @@ fn binary_element(
     Ok(())
 }
 
-pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<RawMesh, IoError> {
-    let header = read_header(path, bytes)?;
-    let find = |name: &str| header.elements.iter().position(|e| e.name == name);
+/// Where a mesh's data sits in the elements: the vertex element and its `x`, `y`, `z`
+/// properties, the face element and its index list.
+struct Layout {
+    n_vertices: usize,
+    n_faces: usize,
+    xyz: [usize; 3],
+    list: usize,
+}
+
+fn layout(path: &Path, header: &Header) -> Result<Layout, IoError> {
+    let find = |name: &str| header.elements.iter().find(|e| e.name == name);
     let vertex = find("vertex")
         .ok_or_else(|| error(path, 0, "PLY has no \"vertex\" element in its header"))?;
     let face =
         find("face").ok_or_else(|| error(path, 0, "PLY has no \"face\" element in its header"))?;
-    let prop = |e: usize, name: &str| {
-        header.elements[e]
-            .properties
-            .iter()
-            .position(|p| p.name == name)
-    };
+    let prop = |e: &ElementDef, name: &str| e.properties.iter().position(|p| p.name == name);
     let mut xyz = [0usize; 3];
     for (slot, name) in xyz.iter_mut().zip(["x", "y", "z"]) {
         *slot = prop(vertex, name)
-            .filter(|&k| matches!(header.elements[vertex].properties[k].kind, Kind::Scalar(_)))
+            .filter(|&k| matches!(vertex.properties[k].kind, Kind::Scalar(_)))
             .ok_or_else(|| {
                 error(
                     path,
@@ -559,7 +562,7 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<RawMesh, IoError> {
                 "PLY face element has no list property \"vertex_indices\" (or \"vertex_index\")",
             )
         })?;
-    match header.elements[face].properties[list].kind {
+    match face.properties[list].kind {
         Kind::List { item, .. } if item.is_integer() => {}
         Kind::List { item, .. } => {
             return Err(error(
@@ -579,47 +582,77 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<RawMesh, IoError> {
             ));
         }
     }
-    let n_vertices = header.elements[vertex].count;
-    let cap = |n: usize| n.min(bytes.len());
-    let mut positions = Vec::with_capacity(cap(n_vertices));
-    let mut faces = Vec::with_capacity(cap(header.elements[face].count));
+    Ok(Layout {
+        n_vertices: vertex.count,
+        n_faces: face.count,
+        xyz,
+        list,
+    })
+}
+
+pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<RawMesh, IoError> {
+    let header = read_header(path, bytes)?;
+    // A malformed body is reported before a header that lacks the mesh's elements: the
+    // body's errors name the line.
+    let layout = layout(path, &header);
+    let (n_vertices, n_faces) = layout.as_ref().map_or((0, 0), |l| {
+        (l.n_vertices.min(bytes.len()), l.n_faces.min(bytes.len()))
+    });
+    let mut positions = Vec::with_capacity(n_vertices);
+    let mut faces = Vec::with_capacity(n_faces);
     read_body(path, bytes, &header, |def, i, values, line| {
+        let Ok(layout) = &layout else {
+            return Ok(());
+        };
         let scalar = |k: usize| match values[k] {
             Value::Scalar(v) => v,
-            Value::List(_) => f64::NAN, // not reached: checked in the header
+            Value::List(_) => f64::NAN, // not reached: the layout has scalars there
         };
         if def.name == "vertex" {
-            positions.push(Point3::new(scalar(xyz[0]), scalar(xyz[1]), scalar(xyz[2])));
+            let [x, y, z] = layout.xyz.map(scalar);
+            positions.push(Point3::new(x, y, z));
         } else if def.name == "face" {
-            let Value::List(l) = &values[list] else {
-                return Ok(()); // not reached: checked in the header
+            let Value::List(l) = &values[layout.list] else {
+                return Ok(()); // not reached: the layout has a list there
             };
-            let tri: [f64; 3] = l.as_slice().try_into().map_err(|_| {
-                error(
-                    path,
-                    line,
-                    format!(
-                        "PLY face {i} has {} vertices; only triangles are supported",
-                        l.len()
-                    ),
-                )
-            })?;
-            let mut out = [0u32; 3];
-            for (o, &t) in out.iter_mut().zip(&tri) {
-                if t < 0.0 || t >= n_vertices as f64 {
-                    return Err(error(
-                        path,
-                        line,
-                        format!(
-                            "PLY face {i} refers to vertex {t}, but there are {n_vertices} vertices (numbered from 0)"
-                        ),
-                    ));
-                }
-                *o = t as u32;
-            }
-            faces.push(out);
+            faces.push(triangle(path, line, i, l, layout.n_vertices)?);
         }
         Ok(())
     })?;
+    layout?;
     Ok((positions, faces))
+}
+
+/// Face `i`'s vertex list as a triangle of valid vertex indices.
+fn triangle(
+    path: &Path,
+    line: usize,
+    i: usize,
+    list: &[f64],
+    n_vertices: usize,
+) -> Result<[u32; 3], IoError> {
+    let tri: [f64; 3] = list.try_into().map_err(|_| {
+        error(
+            path,
+            line,
+            format!(
+                "PLY face {i} has {} vertices; only triangles are supported",
+                list.len()
+            ),
+        )
+    })?;
+    let mut out = [0u32; 3];
+    for (o, &t) in out.iter_mut().zip(&tri) {
+        if t < 0.0 || t >= n_vertices as f64 {
+            return Err(error(
+                path,
+                line,
+                format!(
+                    "PLY face {i} refers to vertex {t}, but there are {n_vertices} vertices (numbered from 0)"
+                ),
+            ));
+        }
+        *o = t as u32;
+    }
+    Ok(out)
 }
