@@ -80,7 +80,7 @@ pub fn limit_speed(v: &mut [Vector3<f64>], vmax: f64) -> bool {
     if !vmax.is_finite() {
         return false;
     }
-    let v2 = v.iter().map(|v| v.norm_squared()).fold(0.0, f64::max);
+    let v2 = crate::blas::max_norm_squared(vectors_as_flat(v));
     if v2 > vmax * vmax {
         let c = vmax / v2.sqrt();
         for v in v.iter_mut() {

@@ -10,6 +10,7 @@ use crate::stability::{
     Curvature, LanczosOptions, curvature, curvature_preconditioned, verlet_limit,
 };
 use crate::state::State;
+use crate::stop::{ForceTolerance, Stop, StopCriteria};
 use nalgebra::Point3;
 
 /// A failing step that moved a node by more than this many mean edge lengths (the
@@ -20,88 +21,13 @@ const LARGE_MOVE_HINT: &str = "far from equilibrium the steps moved nodes by a l
     of an edge (a smaller dt does not cure this); keep the move limit max_move on (default \
     0.1 of the mean edge length) or raise the damping";
 
-/// Tolerance on the largest node force max_i |F_i|.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ForceTolerance {
-    /// Stop when max |F_i| < this (N).
-    Absolute(f64),
-    /// Stop when max |F_i| < this times max |F_i| at the start (dimensionless).
-    Relative(f64),
-}
+/// Shift c (dimensionless) of the saddle probe's preconditioner L + c I over the problem's
+/// graph ([`SaddleCheck::preconditioned`]).
+pub const PROBE_SHIFT: f64 = 0.1;
 
-/// When to stop. Every criterion that is set is checked; the first met stops the run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StopCriteria {
-    /// Largest node force below a tolerance. Default `Relative(1e-6)`.
-    pub max_force: Option<ForceTolerance>,
-    /// Relative change of the energy (potential plus kinetic) between two checks
-    /// `|E_k - E_(k-1)| <= tol * |E_k|`, checked every `energy_stride` iterations.
-    /// Default `None` (it costs an energy evaluation per check for the time steppers).
-    pub energy_change: Option<f64>,
-    /// Iterations between energy-change checks, default 100.
-    pub energy_stride: u64,
-    /// Iteration count, default 1,000,000.
-    pub max_steps: u64,
-    /// Model time (s), default `None`.
-    pub max_time: Option<f64>,
-}
-
-impl Default for StopCriteria {
-    fn default() -> Self {
-        Self {
-            max_force: Some(ForceTolerance::Relative(1e-6)),
-            energy_change: None,
-            energy_stride: 100,
-            max_steps: 1_000_000,
-            max_time: None,
-        }
-    }
-}
-
-impl StopCriteria {
-    /// Sets the force tolerance.
-    pub fn with_max_force(mut self, tol: ForceTolerance) -> Self {
-        self.max_force = Some(tol);
-        self
-    }
-    /// Removes the force tolerance.
-    pub fn without_max_force(mut self) -> Self {
-        self.max_force = None;
-        self
-    }
-    /// Sets the relative energy change and its stride.
-    pub fn with_energy_change(mut self, tol: f64, stride: u64) -> Self {
-        self.energy_change = Some(tol);
-        self.energy_stride = stride.max(1);
-        self
-    }
-    /// Sets the iteration count.
-    pub fn with_max_steps(mut self, n: u64) -> Self {
-        self.max_steps = n;
-        self
-    }
-    /// Sets the model time (s).
-    pub fn with_max_time(mut self, t: f64) -> Self {
-        self.max_time = Some(t);
-        self
-    }
-}
-
-/// Which criterion stopped a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stop {
-    /// max |F_i| fell below the tolerance.
-    ForceTolerance,
-    /// The relative energy change fell below its tolerance.
-    EnergyChange,
-    /// The iteration count was reached.
-    MaxSteps,
-    /// The model time was reached.
-    ModelTime,
-    /// The solver could make no further progress at round-off (a minimiser whose line
-    /// search can no longer resolve an energy decrease); `state.grad` tells how close.
-    RoundOff,
-}
+/// Drop tolerance (dimensionless) of the saddle probe's factor
+/// ([`LaplacianPreconditioner::truncated`]).
+pub const PROBE_DROP: f64 = 0.01;
 
 /// What observers see.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -157,9 +83,9 @@ pub struct SaddleCheck {
     pub max_escapes: u32,
     /// Lanczos options of the preconditioned probe
     /// ([`crate::stability::curvature_preconditioned`]), used instead of `lanczos` when the
-    /// problem has [`Problem::graph_edges`]: on L^-1 H L^-T, P = L L^T the solver's
-    /// preconditioner ([`Solver::preconditioner`]) or else the shifted graph Laplacian
-    /// (shift 0.1, drop tolerance 0.01, factored once per run). Default 30 steps of forward
+    /// problem has [`Problem::graph_edges`]: on L^-1 H L^-T, P = L L^T the shifted graph
+    /// Laplacian (shift [`PROBE_SHIFT`], drop tolerance [`PROBE_DROP`]), which the driver
+    /// factors once per run, for every method alike. Default 30 steps of forward
     /// differences with relative step `1e-7` (31 + 2 evaluations). On fib774 it finds the
     /// sphere's negative curvature (-1.6e-8 N/m), which 60 plain steps (120 evaluations) do
     /// not (+5.9e-8); `docs/model.md`, "Minimisers". `None` for the plain probe always.
@@ -226,7 +152,7 @@ pub struct Executor<'o, P: Problem, S> {
     perturbation: Option<Perturbation>,
     saddle: Option<SaddleCheck>,
     blow_up: f64,
-    /// The saddle probe's own preconditioner, when the solver has none.
+    /// The saddle probe's preconditioner (built at the first probe).
     probe_pre: Option<LaplacianPreconditioner>,
 }
 
@@ -271,18 +197,15 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
     }
 
     /// The saddle probe at `x`: preconditioned when the check asks for it and the problem
-    /// has a graph, else plain.
+    /// has a graph, else plain. The preconditioner is the driver's own, whatever the solver
+    /// keeps: factored at the first probe of a run and reused by the probes after escapes.
     fn probe(&mut self, x: &[Point3<f64>], check: &SaddleCheck) -> Result<Curvature, EvalFailure> {
         if let Some(options) = &check.preconditioned {
-            if let Some(pre) = self.solver.preconditioner() {
-                return curvature_preconditioned(&mut self.problem, x, options, pre);
-            }
             let n = x.len();
             if self.probe_pre.as_ref().is_none_or(|p| p.n() != n) {
-                self.probe_pre = self
-                    .problem
-                    .graph_edges()
-                    .and_then(|e| LaplacianPreconditioner::truncated(n, e, 0.1, 0.01));
+                self.probe_pre = self.problem.graph_edges().and_then(|e| {
+                    LaplacianPreconditioner::truncated(n, e, PROBE_SHIFT, PROBE_DROP)
+                });
             }
             if let Some(pre) = &mut self.probe_pre {
                 return curvature_preconditioned(&mut self.problem, x, options, pre);
@@ -313,7 +236,7 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
         state.energy = Some(e0);
         state.mass = self.solver.mass();
         self.solver.init(&mut self.problem, &mut state)?;
-        let (f0, _) = state.force_stats();
+        let f0 = state.max_force();
         let e_ref = e0.total.abs() + state.kinetic_energy();
         let mut last_energy: Option<f64> = None;
         let mut escapes = 0u32;
@@ -323,8 +246,10 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
         let timed = self.solver.mass().is_some();
         let mut last_good = start.clone();
         self.observe(&mut state, true)?;
+        // max |F_i| of the current state once a pass has computed it, so that no other pass
+        // computes it again.
+        let mut fmax = Some(f0);
         let stop = loop {
-            let fmax = state.max_force();
             let mut stop = self.check(&mut state, fmax, f0, &mut last_energy)?;
             if stop.is_none() {
                 stop = self.solver.terminate(&state);
@@ -351,6 +276,7 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
                         .map_err(|e| self.unstable(&state, Instability::Evaluation(e)))?;
                         escapes += 1;
                         last_energy = None;
+                        fmax = None;
                         self.solver.init(&mut self.problem, &mut state)?;
                         continue;
                     }
@@ -361,12 +287,15 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
                 .next_iter(&mut self.problem, &mut state)
                 .map_err(|e| self.suggest_dt(e, &state, &start, &last_good))?;
             state.iter += 1;
-            self.safety(&state, f0, e_ref)
+            fmax = self
+                .safety(&state, f0, e_ref)
                 .map_err(|e| self.suggest_dt(e, &state, &start, &last_good))?;
             if timed {
                 last_good.copy_from_slice(&state.x);
             }
-            self.observe(&mut state, false)?;
+            if let Some(f) = self.observe(&mut state, false)? {
+                fmax = Some(f);
+            }
         };
         self.observe_final(&mut state)?;
         let energy = self.ensure_energy(&mut state)?;
@@ -385,10 +314,11 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
         })
     }
 
+    /// The criteria at `state`; `fmax` is its max |F_i| when already known.
     fn check(
         &mut self,
         state: &mut State<P::Terms>,
-        fmax: f64,
+        fmax: Option<f64>,
         f0: f64,
         last_energy: &mut Option<f64>,
     ) -> Result<Option<Stop>, IntegrateError> {
@@ -398,7 +328,7 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
                 ForceTolerance::Absolute(a) => a,
                 ForceTolerance::Relative(r) => r * f0,
             };
-            if fmax < limit {
+            if fmax.unwrap_or_else(|| state.max_force()) < limit {
                 return Ok(Some(Stop::ForceTolerance));
             }
         }
@@ -426,7 +356,13 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
         Ok(None)
     }
 
-    fn safety(&self, state: &State<P::Terms>, f0: f64, e_ref: f64) -> Result<(), IntegrateError> {
+    /// The safety checks after a step; returns max |F_i| when it computed it (time steppers).
+    fn safety(
+        &self,
+        state: &State<P::Terms>,
+        f0: f64,
+        e_ref: f64,
+    ) -> Result<Option<f64>, IntegrateError> {
         if !all_finite(as_flat(&state.x))
             || !all_finite(crate::problem::vectors_as_flat(&state.grad))
         {
@@ -451,8 +387,9 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
             if f0 > 0.0 && fmax > limit {
                 return Err(self.unstable(state, Instability::ForceBlowUp { ratio: fmax / f0 }));
             }
+            return Ok(Some(fmax));
         }
-        Ok(())
+        Ok(None)
     }
 
     fn unstable(&self, state: &State<P::Terms>, cause: Instability) -> IntegrateError {
@@ -533,13 +470,16 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
         Ok(e)
     }
 
-    fn observe(&mut self, state: &mut State<P::Terms>, first: bool) -> Result<(), IntegrateError> {
-        if self.observers.is_empty() {
-            return Ok(());
-        }
+    /// Samples the state for the observers due at this iteration; returns the sample's
+    /// max |F_i| when it took one.
+    fn observe(
+        &mut self,
+        state: &mut State<P::Terms>,
+        first: bool,
+    ) -> Result<Option<f64>, IntegrateError> {
         let due = first || self.observers.iter().any(|(_, s)| state.iter % s == 0);
-        if !due {
-            return Ok(());
+        if self.observers.is_empty() || !due {
+            return Ok(None);
         }
         let sample = self.sample(state)?;
         for (o, s) in &mut self.observers {
@@ -547,7 +487,7 @@ impl<'o, P: Problem, S: Solver<Counting<P>>> Executor<'o, P, S> {
                 o.observe(&sample);
             }
         }
-        Ok(())
+        Ok(Some(sample.max_force))
     }
 
     fn observe_final(&mut self, state: &mut State<P::Terms>) -> Result<(), IntegrateError> {

@@ -7,9 +7,10 @@
 //! energy minimization in atomistic simulations and its implementation in LAMMPS",
 //! Comput. Mater. Sci. 175, 109584 (2020).
 
+use crate::blas::dot;
 use crate::dynamics::{TimeStep, limit_moves, resolve_max_move};
 use crate::error::{Instability, IntegrateError};
-use crate::problem::{Problem, dot, vectors_as_flat};
+use crate::problem::{Problem, vectors_as_flat};
 use crate::solver::Solver;
 use crate::stability::auto_dt;
 use crate::state::State;

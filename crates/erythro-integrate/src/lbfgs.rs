@@ -14,17 +14,17 @@
 //! `gamma = s.y / y.P_k^-1 y`; `P^-1 y` of each pair is kept (one solve per accepted step), so
 //! the recursion itself needs no solve. Its pairs are stored normalised in single precision and swept in fused,
 //! vectorised passes (`blas.rs`), which halves the memory traffic that bounds the
-//! recursion. `None` (the default, method `lbfgs`) gives plain L-BFGS, in double precision
-//! with a running-sum dot product, bit for bit as before these changes.
+//! recursion. `None` (the default, method `lbfgs`) gives plain L-BFGS, in double precision,
+//! in the same kind of fused sweeps.
 
 use crate::blas;
 use crate::error::IntegrateError;
-use crate::executor::Stop;
 use crate::perturb::rms_radius;
 use crate::precond::LaplacianPreconditioner;
-use crate::problem::{Energy, Problem, as_flat, as_flat_mut, dot, vectors_as_flat};
+use crate::problem::{Energy, Problem, as_flat, as_flat_mut, vectors_as_flat};
 use crate::solver::Solver;
 use crate::state::State;
+use crate::stop::Stop;
 use nalgebra::{Point3, Vector3};
 
 /// L-BFGS parameters.
@@ -112,6 +112,8 @@ pub struct Lbfgs {
     s: Vec<Vec<f64>>,
     y: Vec<Vec<f64>>,
     rho: Vec<f64>,
+    /// gamma = s.y / y.y of the newest pair (plain L-BFGS), set when the pair is stored.
+    gamma: f64,
     a: Vec<f64>,
     len: usize,
     head: usize,
@@ -192,38 +194,50 @@ impl Lbfgs {
     /// Direction d = -H g by the two-loop recursion. With a preconditioner the initial
     /// inverse Hessian is `gamma P^-1`, applied without a solve: P^-1 q = P^-1 g -
     /// sum a_i P^-1 y_i from the stored `pg` and `w` (one solve per accepted step instead).
+    ///
+    /// Without one it is `gamma I`, in fused sweeps ([`crate::blas`]): each update of the
+    /// running vector q also forms the next dot product, and the second loop runs on
+    /// r = d / gamma, r += (a_i / gamma - rho_i y_i.r) s_i, so that gamma and the final sign
+    /// cost no sweep of their own (d = -gamma r, in the last update).
     fn direction(&mut self, g: &[f64]) {
         if self.precond.is_some() {
             self.direction_preconditioned(g);
             return;
         }
+        let (m, len, head) = (self.s.len(), self.len, self.head);
+        if len == 0 {
+            for (d, g) in self.d.iter_mut().zip(g) {
+                *d = -g;
+            }
+            return;
+        }
+        let newest = |k: usize| (head + m - 1 - k) % m;
         self.d.copy_from_slice(g);
-        let m = self.s.len();
-        for k in 0..self.len {
-            let i = (self.head + m - 1 - k) % m;
-            self.a[i] = self.rho[i] * dot(&self.s[i], &self.d);
-            let ai = self.a[i];
-            for (d, y) in self.d.iter_mut().zip(&self.y[i]) {
-                *d -= ai * y;
-            }
+        // First loop, newest pair first; its last sweep forms y.q of the oldest pair, where
+        // the second loop starts.
+        let mut t = blas::dot(&self.s[newest(0)], &self.d);
+        for k in 0..len {
+            let i = newest(k);
+            let ai = self.rho[i] * t;
+            self.a[i] = ai;
+            let next = if k + 1 < len {
+                &self.s[newest(k + 1)]
+            } else {
+                &self.y[i]
+            };
+            t = blas::axpy_dot(&mut self.d, -ai, &self.y[i], next);
         }
-        if self.len > 0 {
-            let i = (self.head + m - 1) % m;
-            let gamma = dot(&self.s[i], &self.y[i]) / dot(&self.y[i], &self.y[i]);
-            for d in &mut self.d {
-                *d *= gamma;
+        let gamma = self.gamma;
+        for k in (0..len).rev() {
+            let i = newest(k);
+            let c = self.a[i] / gamma - self.rho[i] * t;
+            if k > 0 {
+                t = blas::axpy_dot(&mut self.d, c, &self.s[i], &self.y[newest(k - 1)]);
+            } else {
+                for (d, s) in self.d.iter_mut().zip(&self.s[i]) {
+                    *d = -gamma * (*d + c * s);
+                }
             }
-        }
-        for k in 0..self.len {
-            let i = (self.head + m - self.len + k) % m;
-            let b = self.rho[i] * dot(&self.y[i], &self.d);
-            let c = self.a[i] - b;
-            for (d, s) in self.d.iter_mut().zip(&self.s[i]) {
-                *d += c * s;
-            }
-        }
-        for d in &mut self.d {
-            *d = -*d;
         }
     }
 
@@ -290,17 +304,12 @@ impl Lbfgs {
         if sc.mode_c > 0.0 {
             // P_k^-1 q = P^-1 q - c v (u . P^-1 q), and y.P_k^-1 y for gamma likewise.
             blas::axpy32(&mut sc.r, -sc.a[last] as f32, &sc.w[last]);
-            let ur: f64 = sc.mode.iter().zip(&sc.r).map(|(u, r)| u * *r as f64).sum();
+            let ur = blas::dot_mixed(&sc.mode, &sc.r);
             let f = (sc.mode_c * ur) as f32;
             for (r, v) in sc.r.iter_mut().zip(&sc.pmode) {
                 *r -= f * *v as f32;
             }
-            let uw: f64 = sc
-                .mode
-                .iter()
-                .zip(&sc.w[i0])
-                .map(|(u, w)| u * *w as f64)
-                .sum();
+            let uw = blas::dot_mixed(&sc.mode, &sc.w[i0]);
             gamma = sc.tau[i0] / (sc.rho[i0] * (sc.yw[i0] - sc.mode_c * uw * uw));
             t = blas::dot32(&sc.y[last], &sc.r);
         } else {
@@ -343,7 +352,7 @@ impl Lbfgs {
                 Pt {
                     a,
                     f: e.total,
-                    d: dot_for(self.precond.is_some(), vectors_as_flat(&self.gt), &self.d),
+                    d: blas::dot(vectors_as_flat(&self.gt), &self.d),
                 }
             }
             _ => {
@@ -458,12 +467,6 @@ impl Lbfgs {
         self.scaled.mode_c = 0.0;
         self.scaled.since_mode = usize::MAX;
     }
-}
-
-/// The vectorised dot product for `plbfgs`, the running sum of plain `lbfgs` (whose runs
-/// stay bit for bit as they were).
-fn dot_for(fast: bool, a: &[f64], b: &[f64]) -> f64 {
-    if fast { blas::dot(a, b) } else { dot(a, b) }
 }
 
 /// Minimiser of the cubic through two line-search points, kept inside the middle 80 % of
@@ -610,12 +613,11 @@ impl<P: Problem> Solver<P> for Lbfgs {
         let mut tries = 0;
         let (q, energy) = loop {
             self.direction(vectors_as_flat(&state.grad));
-            let fast = self.precond.is_some();
-            let mut d0 = dot_for(fast, vectors_as_flat(&state.grad), &self.d);
+            let mut d0 = blas::dot(vectors_as_flat(&state.grad), &self.d);
             if d0.is_nan() || d0 >= 0.0 {
                 self.reset();
                 self.direction(vectors_as_flat(&state.grad));
-                d0 = dot_for(fast, vectors_as_flat(&state.grad), &self.d);
+                d0 = blas::dot(vectors_as_flat(&state.grad), &self.d);
             }
             let alpha = if self.len == 0 {
                 let dmax = self
@@ -641,10 +643,10 @@ impl<P: Problem> Solver<P> for Lbfgs {
         // Accept: s = a d, y = g_new - g_old.
         let g_old = vectors_as_flat(&state.grad);
         let g_new = vectors_as_flat(&self.gt);
+        let (sy, ss, yy) = blas::pair_stats(q.a, &self.d, g_old, g_new);
         if let Some(pre) = &mut self.precond {
             let sc = &mut self.scaled;
             let m = sc.s.len();
-            let (sy, ss, yy) = blas::pair_stats(q.a, &self.d, g_old, g_new);
             sc.pg_new.copy_from_slice(g_new);
             pre.solve(&mut sc.pg_new);
 
@@ -655,19 +657,13 @@ impl<P: Problem> Solver<P> for Lbfgs {
                 for (s, d) in sc.s[i].iter_mut().zip(&self.d) {
                     *s = (fs * d) as f32;
                 }
-                let mut yw = 0.0;
-                for ((((y, w), (g1, g0)), pn), p0) in sc.y[i]
-                    .iter_mut()
-                    .zip(sc.w[i].iter_mut())
-                    .zip(g_new.iter().zip(g_old))
-                    .zip(&sc.pg_new)
-                    .zip(&sc.pg)
-                {
-                    let (yv, wv) = (fy * (g1 - g0), fy * (pn - p0));
-                    *y = yv as f32;
-                    *w = wv as f32;
-                    yw += yv * wv;
-                }
+                let yw = blas::store_pair32(
+                    fy,
+                    (g_new, g_old),
+                    (&sc.pg_new, &sc.pg),
+                    &mut sc.y[i],
+                    &mut sc.w[i],
+                );
                 sc.rho[i] = sigma * eta / sy;
                 sc.tau[i] = sigma / eta;
                 sc.yw[i] = yw;
@@ -679,16 +675,15 @@ impl<P: Problem> Solver<P> for Lbfgs {
         } else {
             let m = self.s.len();
             let i = self.head;
-            for (s, d) in self.s[i].iter_mut().zip(&self.d) {
-                *s = q.a * d;
-            }
-            for ((y, gn), go) in self.y[i].iter_mut().zip(g_new).zip(g_old) {
-                *y = gn - go;
-            }
-            let (s, y) = (&self.s[i], &self.y[i]);
-            let sy = dot(s, y);
-            if sy > 1e-12 * dot(s, s).sqrt() * dot(y, y).sqrt() {
+            if sy > 1e-12 * ss.sqrt() * yy.sqrt() {
+                for (s, d) in self.s[i].iter_mut().zip(&self.d) {
+                    *s = q.a * d;
+                }
+                for ((y, gn), go) in self.y[i].iter_mut().zip(g_new).zip(g_old) {
+                    *y = gn - go;
+                }
                 self.rho[i] = 1.0 / sy;
+                self.gamma = sy / yy;
                 self.head = (self.head + 1) % m;
                 self.len = (self.len + 1).min(m);
             }
@@ -702,9 +697,5 @@ impl<P: Problem> Solver<P> for Lbfgs {
 
     fn terminate(&self, _state: &State<P::Terms>) -> Option<Stop> {
         self.stalled.then_some(Stop::RoundOff)
-    }
-
-    fn preconditioner(&mut self) -> Option<&mut LaplacianPreconditioner> {
-        self.precond.as_mut()
     }
 }

@@ -59,14 +59,13 @@ mod rng;
 pub mod solver;
 pub mod stability;
 pub mod state;
+pub mod stop;
 
 pub use dynamics::{
     Adaptive, DEFAULT_MAX_MOVE, Dynamics, Scheme, TimeStep, limit_moves, limit_speed,
 };
 pub use error::{Instability, IntegrateError};
-pub use executor::{
-    Executor, ForceTolerance, History, Observer, Outcome, SaddleCheck, Sample, Stop, StopCriteria,
-};
+pub use executor::{Executor, History, Observer, Outcome, SaddleCheck, Sample};
 pub use fire::{Fire, FireParams, FireVariant};
 pub use lbfgs::{Lbfgs, LbfgsParams};
 pub use method::{Method, MethodSettings, PAPER_DAMPING, PAPER_DT, PAPER_MASS};
@@ -79,3 +78,4 @@ pub use problem::{
 };
 pub use solver::Solver;
 pub use state::State;
+pub use stop::{ForceTolerance, Stop, StopCriteria};

@@ -2,12 +2,12 @@
 
 use crate::dynamics::{Adaptive, DEFAULT_MAX_MOVE, Dynamics, TimeStep};
 use crate::error::IntegrateError;
-use crate::executor::Stop;
 use crate::fire::{Fire, FireVariant};
 use crate::lbfgs::{Lbfgs, LbfgsParams};
 use crate::problem::Problem;
 use crate::solver::Solver;
 use crate::state::State;
+use crate::stop::Stop;
 use std::fmt;
 use std::str::FromStr;
 
@@ -197,8 +197,5 @@ impl<P: Problem, S: Solver<P> + ?Sized> Solver<P> for Box<S> {
     }
     fn mass(&self) -> Option<f64> {
         (**self).mass()
-    }
-    fn preconditioner(&mut self) -> Option<&mut crate::precond::LaplacianPreconditioner> {
-        (**self).preconditioner()
     }
 }

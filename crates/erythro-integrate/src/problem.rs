@@ -221,26 +221,17 @@ pub fn vectors_as_flat_mut(v: &mut [Vector3<f64>]) -> &mut [f64] {
     bytemuck::cast_slice_mut(v)
 }
 
-/// Largest and mean node force magnitude |F_i| (N) of a gradient.
+/// Largest and mean node force magnitude |F_i| (N) of a gradient. The sum of the |F_i| runs
+/// in eight lanes (the fixed order of `blas.rs`), so that it does not wait on one add per
+/// node.
 pub fn force_stats(grad: &[Vector3<f64>]) -> (f64, f64) {
-    let mut max = 0.0f64;
-    let mut sum = 0.0;
-    for g in grad {
-        let n = g.norm();
-        max = max.max(n);
-        sum += n;
-    }
+    let (max, sum) = crate::blas::norm_stats(vectors_as_flat(grad));
     let mean = if grad.is_empty() {
         0.0
     } else {
         sum / grad.len() as f64
     };
     (max, mean)
-}
-
-/// Dot product of two flat slices.
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(a, b)| a * b).sum()
 }
 
 /// `true` when every entry is finite (without an early exit, so that it vectorises: the

@@ -1,10 +1,9 @@
 //! The solver interface (argmin's shape): `init`, `next_iter`, `terminate`.
 
 use crate::error::IntegrateError;
-use crate::executor::Stop;
-use crate::precond::LaplacianPreconditioner;
 use crate::problem::Problem;
 use crate::state::State;
+use crate::stop::Stop;
 
 /// One method: it owns its parameters and memory, and advances a separate [`State`].
 ///
@@ -36,13 +35,6 @@ pub trait Solver<P: Problem> {
     /// Mass m per node (kg) of a time stepper, used by the driver for the kinetic energy
     /// and for suggesting a stable dt. `None` for minimisers without a mass.
     fn mass(&self) -> Option<f64> {
-        None
-    }
-
-    /// The method's preconditioner (`plbfgs`), which the driver's saddle probe reuses
-    /// ([`crate::SaddleCheck::preconditioned`]) instead of factoring its own. `None` for
-    /// methods without one.
-    fn preconditioner(&mut self) -> Option<&mut LaplacianPreconditioner> {
         None
     }
 }

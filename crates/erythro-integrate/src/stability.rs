@@ -7,10 +7,11 @@
 //! spectrum: the largest eigenvalue sets the explicit time step, the smallest tells a
 //! minimum from a saddle.
 
+use crate::blas::dot;
 use crate::error::IntegrateError;
 use crate::perturb::rms_radius;
 use crate::precond::LaplacianPreconditioner;
-use crate::problem::{EvalFailure, Problem, dot, vectors_as_flat, vectors_as_flat_mut};
+use crate::problem::{EvalFailure, Problem, vectors_as_flat, vectors_as_flat_mut};
 use crate::rng::SplitMix64;
 use nalgebra::{DMatrix, Point3, Vector3};
 
@@ -233,7 +234,7 @@ fn lanczos<P: Problem>(
         let mut sweeps = 0;
         loop {
             let wf = vectors_as_flat_mut(&mut w);
-            let mut c = crate::blas::dot(wf, vectors_as_flat(&q[0]));
+            let mut c = dot(wf, vectors_as_flat(&q[0]));
             for i in 0..q.len() {
                 let qi = vectors_as_flat(&q[i]);
                 match q.get(i + 1) {

@@ -1,6 +1,7 @@
 //! The iteration state a solver advances: positions, velocities, gradient, counters.
 
-use crate::problem::{Energy, force_stats};
+use crate::blas;
+use crate::problem::{Energy, force_stats, vectors_as_flat};
 use nalgebra::{Point3, Vector3};
 
 /// The state of a run, separate from the solver (which holds only its own memory).
@@ -52,17 +53,16 @@ impl<T: Copy> State<T> {
     /// Largest node force max_i |F_i| (N), the first value of [`State::force_stats`] bit for
     /// bit (the square root is monotonic, so it is taken once, of the largest |F_i|^2).
     pub fn max_force(&self) -> f64 {
-        self.grad
-            .iter()
-            .map(|g| g.norm_squared())
-            .fold(0.0, f64::max)
-            .sqrt()
+        blas::max_norm_squared(vectors_as_flat(&self.grad)).sqrt()
     }
 
     /// Kinetic energy 1/2 m sum |v_i|^2 (J); 0 without a mass.
     pub fn kinetic_energy(&self) -> f64 {
         match self.mass {
-            Some(m) => 0.5 * m * self.v.iter().map(|v| v.norm_squared()).sum::<f64>(),
+            Some(m) => {
+                let v = vectors_as_flat(&self.v);
+                0.5 * m * blas::dot(v, v)
+            }
             None => 0.0,
         }
     }
