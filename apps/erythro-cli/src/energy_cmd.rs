@@ -1,10 +1,12 @@
-//! `erythro energy`: the membrane energies and forces of a mesh under the paper's model.
+//! `erythro energy`: the membrane energies and forces of a mesh under the paper's model, and
+//! with `--repeat` the wall time of one evaluation.
 
 use anyhow::{Context, bail};
 use erythro_energy::{Backend, Model, Moduli, Status};
 use erythro_mesh::nalgebra::Vector3;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// Arguments of `erythro energy`.
 #[derive(Debug, clap::Args)]
@@ -29,6 +31,10 @@ pub struct EnergyArgs {
     /// Write per-node forces (N) to this CSV file: fx,fy,fz then |F| of each enabled term.
     #[arg(long, value_name = "FILE.csv")]
     pub forces: Option<PathBuf>,
+    /// Evaluate energy and forces N times (N >= 1) and report the fastest evaluation's wall
+    /// time as `seconds_per_evaluation`.
+    #[arg(long, value_name = "N")]
+    pub repeat: Option<u64>,
 }
 
 /// The numbers of `erythro energy --json`, SI units.
@@ -45,6 +51,10 @@ pub struct EnergyReport {
     pub volume_m3: f64,
     /// Largest total force on a node (N).
     pub max_force_n: f64,
+    /// Wall time of one evaluation of energy and forces (s), the fastest of `--repeat N`;
+    /// absent without `--repeat`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seconds_per_evaluation: Option<f64>,
 }
 
 /// Applies `KEY=VALUE` overrides to `moduli`.
@@ -76,6 +86,9 @@ pub fn apply_overrides(mut moduli: Moduli, items: &[String]) -> anyhow::Result<M
 
 /// Runs `erythro energy`.
 pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    if args.repeat == Some(0) {
+        bail!("--repeat 0: the energy must be evaluated at least once (N >= 1)");
+    }
     let moduli = apply_overrides(Moduli::paper(), &args.set)?;
     let mesh = erythro_io::read_mesh(&args.mesh)
         .with_context(|| format!("cannot read the mesh {}", args.mesh.display()))?;
@@ -94,8 +107,17 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let n = x.len();
     let mut ws = model.workspace();
     let mut grad = vec![Vector3::zeros(); n];
-    let ev = model.energy_and_gradient_into(x, &mut grad, &mut ws);
+    let mut timed = || {
+        let start = Instant::now();
+        let ev = model.energy_and_gradient_into(x, &mut grad, &mut ws);
+        (ev, start.elapsed().as_secs_f64())
+    };
+    let (ev, mut best) = timed();
     check_status(ev.status, &args.mesh)?;
+    // The same positions give the same evaluation, so the repeats only time it.
+    for _ in 1..args.repeat.unwrap_or(1) {
+        best = best.min(timed().1);
+    }
     let max_force = grad.iter().map(|g| g.norm()).fold(0.0, f64::max);
     let e = ev.energies;
     let report = EnergyReport {
@@ -104,6 +126,7 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         area_m2: mesh.area(),
         volume_m3: mesh.volume(),
         max_force_n: max_force,
+        seconds_per_evaluation: args.repeat.map(|_| best),
     };
 
     if let Some(path) = &args.forces {
@@ -140,6 +163,12 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         writeln!(stdout, "area      {:.9e} m^2", report.area_m2)?;
         writeln!(stdout, "volume    {:.9e} m^3", report.volume_m3)?;
         writeln!(stdout, "max |F|   {:.9e} N", report.max_force_n)?;
+        if let (Some(t), Some(n)) = (report.seconds_per_evaluation, args.repeat) {
+            writeln!(
+                stdout,
+                "time      {t:.3e} s per evaluation (fastest of {n})"
+            )?;
+        }
         if let Some(path) = &args.forces {
             writeln!(stdout, "forces    {}", path.display())?;
         }

@@ -163,3 +163,32 @@ fn missing_mesh_and_mismatched_reference_fail_cleanly() {
     assert!(err.contains("vertices"), "{err}");
     assert!(!csv.exists(), "no output on failure");
 }
+
+#[test]
+fn repeat_times_the_evaluation_and_leaves_the_numbers_alone() {
+    let tmp = tempfile::tempdir().unwrap();
+    let disc = tmp.path().join("disc.ply");
+    let args = ["erythro", "mesh", "--evans-fung", "--nodes", "300", "-o"];
+    let mut sink = Vec::new();
+    erythro_cli::run_from(args.into_iter().chain([disc.to_str().unwrap()]), &mut sink).unwrap();
+    let d = disc.to_str().unwrap();
+
+    let once = json(&run(&[d, "--json"]).unwrap());
+    assert!(once.get("seconds_per_evaluation").is_none(), "{once}");
+    let timed = json(&run(&[d, "--repeat", "5", "--json"]).unwrap());
+    let t = timed["seconds_per_evaluation"].as_f64().unwrap();
+    assert!(t > 0.0 && t.is_finite(), "seconds_per_evaluation = {t}");
+    // Every other number is the same, bit for bit.
+    let mut rest = timed.as_object().unwrap().clone();
+    rest.remove("seconds_per_evaluation");
+    assert_eq!(serde_json::Value::Object(rest), once);
+    assert!(once["E_total"].as_f64().unwrap() > 0.0);
+
+    let text = run(&[d, "--repeat", "2"]).unwrap();
+    assert!(text.contains("s per evaluation (fastest of 2)"), "{text}");
+    let err = run(&[d, "--repeat", "0"]).unwrap_err().to_string();
+    assert!(
+        err.contains("--repeat 0") && err.contains("N >= 1"),
+        "{err}"
+    );
+}
