@@ -144,7 +144,8 @@ impl Observer<TermEnergies> for Progress {
 /// then returns [`NotConverged`] (3).
 pub fn run(args: FormArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let scene = scene_of(&args)?;
-    let context = || format!("scene {}", scene.name);
+    // Named as the user did: a built-in name or the scene file's path.
+    let context = || format!("scene {}", args.scene);
     let prepared = erythro::form::prepare(&scene).with_context(context)?;
     check_outputs(&scene, &args)?;
     erythro::form::prepare_out_dir(&args.out).with_context(context)?;
@@ -180,7 +181,7 @@ pub fn run(args: FormArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
             "scene {}: not converged: stopped by {} after {} steps with max |F| {:.3e} N; \
              the outputs in {} are of that state (summary.json: \"converged\": false); \
              raise stop.max_steps or loosen the stop criterion",
-            scene.name,
+            args.scene,
             summary.stopped_by,
             summary.steps,
             summary.max_force_n,

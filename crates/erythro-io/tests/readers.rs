@@ -479,3 +479,75 @@ fn a_mesh_in_micrometres_read_as_metres_is_refused() {
         assert!(message.contains(suggested), "{scale}: {message}");
     }
 }
+
+#[test]
+fn stl_errors_name_the_line_or_triangle_in_words() {
+    let (octa_v, octa_f) = octa();
+    let corners: Vec<[f64; 3]> = octa_f
+        .iter()
+        .flat_map(|f| f.map(|i| octa_v[i as usize]))
+        .collect();
+    let text = ascii_stl(&corners);
+    let cases: Vec<(&str, Vec<u8>, Vec<&str>)> = vec![
+        (
+            "cut.stl",
+            text.as_bytes()[..text.find("endfacet").unwrap()].to_vec(),
+            vec![
+                "cut.stl:7:",
+                "malformed STL: facet 0",
+                "the file ends early: expected \"endfacet\"",
+            ],
+        ),
+        (
+            "word.stl",
+            text.replacen("vertex 1 0 0", "vertex 1 zero 0", 1)
+                .into_bytes(),
+            vec![
+                "word.stl:4:",
+                "facet 0",
+                "corner 0's y is \"zero\", not a number",
+            ],
+        ),
+        (
+            "keyword.stl",
+            text.replacen("endloop", "end loop", 1).into_bytes(),
+            vec!["keyword.stl:7:", "expected \"endloop\", found \"end\""],
+        ),
+        (
+            "empty.stl",
+            Vec::new(),
+            vec!["malformed STL: the file is empty"],
+        ),
+        (
+            "short.stl",
+            b"\x00\x01\x02".to_vec(),
+            vec!["3 bytes, too short for a binary STL"],
+        ),
+    ];
+    let mut binary = vec![0u8; 80];
+    binary.extend_from_slice(&9u32.to_le_bytes());
+    binary.extend_from_slice(&[0u8; 50 * 8]);
+    let mut cases = cases;
+    cases.push((
+        "count.stl",
+        binary,
+        vec![
+            "announces 9 triangles (534 bytes)",
+            "484 bytes",
+            "ends in triangle 8",
+        ],
+    ));
+    for (name, bytes, words) in &cases {
+        let (_d, path) = file(name, bytes);
+        let message = read_mesh(&path).unwrap_err().to_string();
+        assert_has(&message, words);
+        assert_clean(name, &message);
+        for internal in ["f32", "failed to fill whole buffer", "[\""] {
+            assert!(
+                !message.contains(internal),
+                "{name}: {internal:?} in {message}"
+            );
+        }
+    }
+    is_octahedron(&read_mesh(&file("good.stl", text.as_bytes()).1).unwrap());
+}

@@ -51,7 +51,7 @@ pub enum MeshError {
     },
     /// A face has (numerically) zero area.
     #[error(
-        "face {face} {vertices:?} is degenerate: area {area:e} m^2 against its longest edge squared {longest_edge_sq:e} m^2"
+        "face {face} {vertices:?} is degenerate: area {area:.3e} m^2 against its longest edge squared {longest_edge_sq:.3e} m^2"
     )]
     DegenerateFace {
         /// Face index.
