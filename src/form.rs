@@ -5,8 +5,9 @@
 //! mesh, `history.csv`, `cross_section.csv`, `summary.json` and the plots. [`form`] does
 //! all three.
 
+use crate::physics::Membrane;
 use crate::scene::{MeshKind, Scene, SceneError};
-use erythro_energy::{EnergyError, Model, Moduli, TermEnergies};
+use erythro_energy::{EnergyError, Model, TermEnergies};
 use erythro_integrate::{
     Executor, ForceTolerance, History, IntegrateError, Method, MethodSettings, Observer, Outcome,
     Perturbation, SaddleCheck, Sample, StopCriteria, TimeStep,
@@ -74,21 +75,10 @@ pub struct Prepared {
     pub mesh: TriMesh,
     /// The model with the scene's enabled terms.
     pub model: Model,
+    /// The membrane's parameters, physical and discrete.
+    pub membrane: Membrane,
     /// The method.
     pub method: Method,
-}
-
-/// The moduli of a scene.
-pub fn moduli(scene: &Scene) -> Moduli {
-    let m = &scene.model;
-    Moduli {
-        k_s: m.k_s,
-        k_b: m.k_b,
-        k_area: m.k_area,
-        k_local: m.k_local,
-        k_v: m.k_v,
-        v0: m.v0,
-    }
 }
 
 /// The initial mesh of a scene. The scene must be valid ([`Scene::validate`], which
@@ -133,7 +123,8 @@ pub fn initial_mesh(scene: &Scene) -> Result<TriMesh, FormError> {
 /// Builds the mesh, the model and the method of `scene`.
 pub fn prepare(scene: &Scene) -> Result<Prepared, FormError> {
     let mesh = initial_mesh(scene)?;
-    let model = Model::new(&mesh, moduli(scene))?.with_backend(scene.model.backend())?;
+    let membrane = Membrane::new(scene, &mesh)?;
+    let model = membrane.model(&mesh)?.with_backend(scene.model.backend())?;
     let method: Method = scene
         .method
         .name
@@ -146,6 +137,7 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, FormError> {
         scene: scene.clone(),
         mesh,
         model,
+        membrane,
         method,
     })
 }
@@ -317,6 +309,20 @@ pub struct Summary {
     pub energy: EnergyTerms,
     /// The backend that evaluated the terms (`auto`, `reference` or `fused`).
     pub backend: String,
+    /// The bending model (`paper` or `helfrich`).
+    pub bending: String,
+    /// Bending rigidity kappa in force (J): given, or derived from K_B on this mesh
+    /// (`docs/model.md`, "Physical moduli").
+    pub kappa_j: f64,
+    /// Shear modulus mu of the spring network in force (N/m): given, or derived from K_S.
+    pub mu_n_per_m: f64,
+    /// The bending energy (E_B or E_H) over 8 pi kappa.
+    pub reduced_bending_energy: f64,
+    /// The shape class ([`shape_class`]): `discocyte`, `oblate`, `prolate`, `stomatocyte`
+    /// or `other`.
+    pub shape_class: String,
+    /// The smallest angle of a triangle of the final mesh (degrees).
+    pub min_angle_deg: f64,
     /// Largest node force at the end (N).
     pub max_force_n: f64,
     /// Surface area (m^2).
@@ -357,6 +363,17 @@ impl Summary {
             converged: converged(&prepared.scene, relaxed.outcome.stop),
             energy: EnergyTerms::new(model, &e),
             backend: model.backend().name().to_owned(),
+            bending: prepared.membrane.bending.clone(),
+            kappa_j: prepared.membrane.physical.kappa_j,
+            mu_n_per_m: prepared.membrane.physical.mu_n_per_m,
+            reduced_bending_energy: model
+                .named(&e)
+                .find(|(n, _)| *n == prepared.membrane.bending_term())
+                .map_or(0.0, |(_, eb)| {
+                    eb / (8.0 * std::f64::consts::PI * prepared.membrane.physical.kappa_j)
+                }),
+            shape_class: shape_class(&relaxed.mesh, s).to_owned(),
+            min_angle_deg: relaxed.mesh.angle_range_deg().0,
             max_force_n: relaxed.outcome.max_force,
             area_m2: s.area,
             volume_m3: s.volume,
@@ -440,6 +457,53 @@ pub fn stop_name(stop: erythro_integrate::Stop) -> &'static str {
         Stop::MaxSteps => "max_steps",
         Stop::ModelTime => "model_time",
         Stop::RoundOff => "round_off",
+    }
+}
+
+/// The class of a closed cell's shape, from its thickness profile and its extents along its
+/// principal axes e1 >= e2 >= e3:
+///
+/// - `discocyte`: both faces dip towards the centre ([`Shape::biconcave`]);
+/// - `stomatocyte`: exactly one face dips towards the centre (a cup), each face's dip by
+///   more than 1 % of D;
+/// - otherwise convex: `other` when e3 / e1 > 0.98 (a sphere, to 2 %), `oblate` when the
+///   two longest extents are the closer pair (e1 - e2 < e2 - e3), `prolate` otherwise.
+pub fn shape_class(mesh: &TriMesh, shape: &Shape) -> &'static str {
+    if shape.biconcave {
+        return "discocyte";
+    }
+    let p = &shape.profile;
+    let tol = 0.01 * shape.diameter;
+    if p.radius.first() == Some(&0.0) {
+        let top = p.upper.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let bottom = p.lower.iter().copied().fold(f64::INFINITY, f64::min);
+        let dips = [top - p.upper[0] > tol, p.lower[0] - bottom > tol];
+        if dips[0] != dips[1] {
+            return "stomatocyte";
+        }
+    }
+    let extent = |dir: &Vector3<f64>| {
+        let (lo, hi) = mesh
+            .positions()
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), x| {
+                let t = (x - shape.centroid).dot(dir);
+                (lo.min(t), hi.max(t))
+            });
+        hi - lo
+    };
+    let mut e = [
+        extent(&shape.in_plane[0]),
+        extent(&shape.in_plane[1]),
+        extent(&shape.axis),
+    ];
+    e.sort_by(|a, b| b.total_cmp(a));
+    if e[2] / e[0] > 0.98 {
+        "other"
+    } else if e[0] - e[1] < e[1] - e[2] {
+        "oblate"
+    } else {
+        "prolate"
     }
 }
 

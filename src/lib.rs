@@ -32,5 +32,6 @@ pub mod scene;
 pub use scene::{Scene, SceneError};
 
 pub mod form;
+pub mod physics;
 
 pub use form::{FormError, Summary, form};

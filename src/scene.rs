@@ -155,6 +155,23 @@ pub struct ModelSpec {
     /// terms), `reference` (every term by its reference implementation) or `fused`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub backend: Option<String>,
+    /// The bending model: `paper` (the default: the dihedral term of Eq 5, constant K_B) or
+    /// `helfrich` (Helfrich bending with rigidity `kappa` and spontaneous curvature `C0`;
+    /// K_B is then not used).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bending: Option<String>,
+    /// Bending rigidity kappa (J), e.g. 2e-19 for a red cell (Evans 1983). With
+    /// `bending = "paper"` it sets K_B = 8 sqrt(3) kappa / a for the mesh's mean edge a
+    /// (`docs/model.md`, "Physical moduli"); `helfrich` needs it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kappa: Option<f64>,
+    /// Shear modulus mu (N/m) of the spring network, e.g. 5.3e-6 (Mills et al. 2004): sets
+    /// K_S = 4 mu / sqrt(3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu: Option<f64>,
+    /// Spontaneous curvature C0 (1/m) of Helfrich bending; default 0.
+    #[serde(rename = "C0", default, skip_serializing_if = "Option::is_none")]
+    pub c0: Option<f64>,
 }
 
 /// The relative size of the start's symmetry-breaking perturbation when a scene gives
@@ -349,6 +366,8 @@ impl Scene {
         if [m.k_s, m.k_b, m.k_area, m.k_local, m.k_v]
             .iter()
             .all(|&k| k == 0.0)
+            && m.kappa.is_none()
+            && m.mu.is_none()
         {
             return Err(bad(
                 "model.K_S, model.K_B, model.K_A, model.K_a and model.K_V",
@@ -356,6 +375,7 @@ impl Scene {
                 "every modulus is 0, so there is no energy to relax: give at least one a value > 0",
             ));
         }
+        crate::physics::validate(self, origin)?;
         if let Some(b) = &m.backend
             && let Err(reason) = b.parse::<erythro_energy::Backend>()
         {

@@ -13,6 +13,7 @@ pub mod form_cmd;
 pub mod measure_cmd;
 pub mod mesh_cmd;
 pub mod output_guard;
+pub mod params_cmd;
 pub mod scene_cmd;
 
 pub use output_guard::check_output;
@@ -91,6 +92,8 @@ pub enum Command {
     Energy(energy_cmd::EnergyArgs),
     /// Relax a scene's sphere into the cell and write the results (the main job).
     Form(form_cmd::FormArgs),
+    /// A scene's membrane in physical (mu, kappa, C0) and discrete (K_S, K_B, ...) terms.
+    Params(params_cmd::ParamsArgs),
     /// List the built-in scenes or print one.
     Scene(scene_cmd::SceneArgs),
 }
@@ -114,6 +117,7 @@ pub fn run(cli: Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Command::Convert(a) => convert_cmd::run(a, stdout),
         Command::Energy(a) => energy_cmd::run(a, stdout),
         Command::Form(a) => form_cmd::run(a, stdout),
+        Command::Params(a) => params_cmd::run(a, stdout),
         Command::Scene(a) => scene_cmd::run(a, stdout),
     }
 }
