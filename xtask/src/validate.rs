@@ -7,7 +7,7 @@ use crate::common::{
 };
 use anyhow::{Context, Result, bail};
 use erythro::energy::{Model, Moduli};
-use erythro::form::{Relaxed, cross_section, evans_fung_section, moduli};
+use erythro::form::{Relaxed, cross_section, evans_fung_section};
 use erythro::io::plot::{Plot, Series, write_png};
 use erythro::mesh::generate::geodesic;
 use erythro::mesh::nalgebra::{Point3, Vector3};
@@ -167,7 +167,7 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
         let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
         let (prepared, relaxed) = run_scene(name, &quiet_overrides(&extra))?;
         if name == "physiological" {
-            let m = moduli(&prepared.scene);
+            let m = prepared.membrane.moduli();
             note = format!(
                 "physiological: K_B = {:e} N, K_V = {:e} N/m^2 (read from the scene)",
                 m.k_b, m.k_v
@@ -288,7 +288,12 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
     checks.push(("paper-dynamics is biconcave".into(), dynamics.biconcave));
     let mut gradient_rows =
         Table::new(&["model", "nodes", "max abs(FD - analytic) / max abs(grad)"]);
-    let physiological_moduli = moduli(&erythro::Scene::load("physiological", &[])?);
+    let physiological = erythro::Scene::load("physiological", &[])?;
+    let physiological_moduli = erythro::physics::Membrane::new(
+        &physiological,
+        &erythro::form::initial_mesh(&physiological)?,
+    )?
+    .moduli();
     for (label, m) in [
         ("paper (Table 1)", Moduli::paper()),
         ("physiological", physiological_moduli),
