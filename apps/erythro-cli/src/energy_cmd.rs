@@ -25,6 +25,11 @@ pub struct EnergyArgs {
     /// `reference` (every term by its reference implementation) or `fused`.
     #[arg(long, value_name = "NAME", default_value = "auto")]
     pub backend: Backend,
+    /// Length unit of the mesh files' coordinates: m, mm or um. Without it they are read as
+    /// metres and a mesh that is not 100 nm to 1 mm across is refused (a file in
+    /// micrometres read as metres); `--unit m` accepts any size on purpose.
+    #[arg(long, value_name = "UNIT")]
+    pub unit: Option<erythro_io::LengthUnit>,
     /// Print the numbers as one JSON object (SI units).
     #[arg(long)]
     pub json: bool,
@@ -90,12 +95,18 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         bail!("--repeat 0: the energy must be evaluated at least once (N >= 1)");
     }
     let moduli = apply_overrides(Moduli::paper(), &args.set)?;
-    let mesh = erythro_io::read_mesh(&args.mesh)
+    if let Some(path) = &args.forces {
+        let mut inputs = vec![args.mesh.as_path()];
+        inputs.extend(args.reference.as_deref());
+        crate::check_output(path, &inputs, false)?;
+    }
+    let options = erythro_io::ReadOptions::for_cell(args.unit);
+    let mesh = erythro_io::read_mesh_with(&args.mesh, &options)
         .with_context(|| format!("cannot read the mesh {}", args.mesh.display()))?;
     let model = match &args.reference {
         None => Model::new(&mesh, moduli),
         Some(path) => {
-            let reference = erythro_io::read_mesh(path)
+            let reference = erythro_io::read_mesh_with(path, &options)
                 .with_context(|| format!("cannot read the reference mesh {}", path.display()))?;
             Model::with_reference(&mesh, &reference, moduli)
         }
@@ -141,8 +152,9 @@ pub fn run(args: EnergyArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
             };
             columns.push((name, g.iter().map(|v| v.norm()).collect()));
         }
-        write_forces(path, &grad, &columns)
-            .with_context(|| format!("cannot write the forces {}", path.display()))?;
+        write_forces(path, &grad, &columns).with_context(|| {
+            crate::RunFailed(format!("cannot write the forces {}", path.display()))
+        })?;
     }
 
     if args.json {

@@ -192,3 +192,31 @@ fn repeat_times_the_evaluation_and_leaves_the_numbers_alone() {
         "{err}"
     );
 }
+
+/// `erythro energy m.off --forces m.off` used to overwrite its own input with CSV: it is
+/// refused before any work and the input is unchanged; a mesh in micrometres is refused
+/// without `--unit um` and read with it.
+#[test]
+fn energy_never_writes_over_its_input_and_takes_a_unit() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = dir.path().join("m.off");
+    let m = m.to_str().unwrap();
+    let mut out = Vec::new();
+    erythro_cli::run_from(["erythro", "mesh", "--nodes", "162", "-o", m], &mut out).unwrap();
+    let before = std::fs::read(m).unwrap();
+    let err = format!("{:#}", run(&[m, "--forces", m]).unwrap_err());
+    assert!(err.contains("refusing to write over an input"), "{err}");
+    assert_eq!(std::fs::read(m).unwrap(), before, "the input was changed");
+    let um = dir.path().join("um.off");
+    let um = um.to_str().unwrap();
+    erythro_cli::run_from(["erythro", "convert", m, um, "--out-unit", "um"], &mut out).unwrap();
+    let err = format!("{:#}", run(&[um]).unwrap_err());
+    assert!(err.contains("--unit um"), "{err}");
+    let a = json(&run(&[m, "--json"]).unwrap());
+    let b = json(&run(&[um, "--unit", "um", "--json"]).unwrap());
+    let (ea, eb) = (
+        a["E_total"].as_f64().unwrap(),
+        b["E_total"].as_f64().unwrap(),
+    );
+    assert!((ea - eb).abs() <= 1e-6 * ea, "{ea:e} vs {eb:e}");
+}

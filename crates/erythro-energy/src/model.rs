@@ -144,7 +144,8 @@ impl Model {
     }
 
     /// Topology from `mesh`, reference state (L0, A_n0, A0) from `reference`, which must
-    /// have the same number of vertices and the same faces.
+    /// have the same number of vertices and the same faces, each up to a cyclic rotation of
+    /// its corners.
     pub fn with_reference(
         mesh: &TriMesh,
         reference: &TriMesh,
@@ -158,7 +159,15 @@ impl Model {
             });
         }
         let (mf, rf) = (mesh.faces(), reference.faces());
-        if let Some(face) = (0..mf.len().max(rf.len())).find(|&f| mf.get(f) != rf.get(f)) {
+        // The same face up to a cyclic rotation of its corners (orientation kept).
+        let same = |a: &[u32; 3], b: &[u32; 3]| {
+            (0..3).any(|r| [b[r], b[(r + 1) % 3], b[(r + 2) % 3]] == *a)
+        };
+        let differs = |f: usize| match (mf.get(f), rf.get(f)) {
+            (Some(a), Some(b)) => !same(a, b),
+            _ => true,
+        };
+        if let Some(face) = (0..mf.len().max(rf.len())).find(|&f| differs(f)) {
             return Err(EnergyError::Connectivity {
                 face,
                 mesh: mf.get(face).copied().unwrap_or_default(),
@@ -167,7 +176,8 @@ impl Model {
                 n_faces_reference: rf.len(),
             });
         }
-        let state = ReferenceState::from_mesh(reference);
+        // The mesh's edge and face order, at the reference's positions.
+        let state = ReferenceState::from_positions(mesh, reference.positions());
         let m = moduli;
         let mut terms = Vec::new();
         let mut paper =

@@ -18,10 +18,18 @@ pub struct ReferenceState {
 impl ReferenceState {
     /// Measures the reference state of `mesh`.
     pub fn from_mesh(mesh: &TriMesh) -> Self {
-        let edge_lengths = mesh.edge_lengths();
-        let face_areas: Vec<f64> = (0..mesh.n_faces())
+        Self::from_positions(mesh, mesh.positions())
+    }
+
+    /// The reference state of `mesh`'s edges and faces (their order) at the reference
+    /// positions `x` (m), one per vertex of `mesh`.
+    pub fn from_positions(mesh: &TriMesh, x: &[erythro_mesh::nalgebra::Point3<f64>]) -> Self {
+        let edge_lengths = (mesh.topology().edges().iter())
+            .map(|&[a, b]| (x[a as usize] - x[b as usize]).norm())
+            .collect();
+        let face_areas: Vec<f64> = (mesh.faces().iter())
             .map(|f| {
-                let [a, b, c] = mesh.triangle(f);
+                let [a, b, c] = f.map(|v| x[v as usize]);
                 0.5 * (b - a).cross(&(c - a)).norm()
             })
             .collect();

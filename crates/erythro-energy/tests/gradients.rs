@@ -491,6 +491,33 @@ fn reference_must_share_connectivity() {
     );
 }
 
+/// A reference whose faces list the same corners in a rotated order (as another tool may
+/// write them) is the same connectivity: it is accepted and gives the same model; a face
+/// with its orientation flipped is not.
+#[test]
+fn a_reference_with_rotated_faces_is_the_same_connectivity() {
+    let mesh = icosphere(2, R);
+    let rotated: Vec<[u32; 3]> = (mesh.faces().iter().enumerate())
+        .map(|(i, &[a, b, c])| match i % 3 {
+            0 => [a, b, c],
+            1 => [b, c, a],
+            _ => [c, a, b],
+        })
+        .collect();
+    let scaled: Vec<_> = mesh.positions().iter().map(|p| p * 1.1).collect();
+    let reference = TriMesh::new(scaled.clone(), rotated).unwrap();
+    let plain = TriMesh::new(scaled, mesh.faces().to_vec()).unwrap();
+    let a = Model::with_reference(&mesh, &reference, Moduli::paper()).unwrap();
+    let b = Model::with_reference(&mesh, &plain, Moduli::paper()).unwrap();
+    assert_eq!(a.reference(), b.reference());
+    let mut flipped = mesh.faces().to_vec();
+    flipped[5] = [flipped[5][1], flipped[5][0], flipped[5][2]];
+    let parts = (mesh.positions().to_vec(), flipped);
+    if let Ok(bad) = TriMesh::new(parts.0, parts.1) {
+        assert!(Model::with_reference(&mesh, &bad, Moduli::paper()).is_err());
+    }
+}
+
 #[test]
 fn model_and_terms_are_send_and_sync() {
     fn check<T: Send + Sync>() {}
