@@ -106,8 +106,8 @@ fn to_equilibrium(c: &mut Criterion) {
     g.finish();
 }
 
-/// A separable quadratic with 3 x 774 unknowns whose evaluation costs about 2 us, so that the
-/// time per L-BFGS iteration is the method's own overhead.
+/// A separable quadratic with 3 x 774 unknowns whose evaluation is far cheaper than the
+/// membrane's, so that the time per L-BFGS iteration is the method's own overhead.
 struct Bowl {
     k: Vec<f64>,
 }

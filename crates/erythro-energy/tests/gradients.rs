@@ -323,26 +323,7 @@ fn serial_and_parallel_agree() {
 }
 
 fn octahedron() -> TriMesh {
-    let r = R;
-    let p = vec![
-        Point3::new(r, 0.0, 0.0),
-        Point3::new(-r, 0.0, 0.0),
-        Point3::new(0.0, r, 0.0),
-        Point3::new(0.0, -r, 0.0),
-        Point3::new(0.0, 0.0, r),
-        Point3::new(0.0, 0.0, -r),
-    ];
-    let f = vec![
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
-    TriMesh::new(p, f).unwrap()
+    erythro_testkit::octahedron(R)
 }
 
 #[test]
