@@ -314,64 +314,48 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
     if freqs[0] == 0 {
         bail!("--finest {} must be at least 4", args.finest);
     }
-    let mut conv = Vec::new();
-    for f in freqs {
-        let extra = [
-            "mesh.kind=\"geodesic\"".to_string(),
-            format!("mesh.geodesic=[{f},0]"),
-            format!("stop.relative_force={CONVERGENCE_TOLERANCE:e}"),
-            "stop.max_steps=100000".to_string(),
-        ];
-        let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
-        let (_, relaxed) =
-            run_scene_with_method("paper", &quiet_overrides(&extra), Some(CONVERGENCE_METHOD))
-                .with_context(|| format!("convergence run on geodesic ({f}, 0)"))?;
-        println!(
-            "  paper on geodesic ({f},0): {}",
-            run_line(&relaxed, "iterations")
-        );
-        conv.push(relaxed);
-    }
-    let mut ctable = Table::new(&["measure"]);
-    for r in &conv {
-        ctable.header.push(format!("{} nodes", r.mesh.n_vertices()));
-    }
-    ctable.header.push("order p".into());
-    type Get = fn(&Relaxed) -> f64;
-    let measures: [(&str, Get, f64); 8] = [
-        ("D (um)", |r| r.shape.diameter, 1e6),
-        ("h_max (um)", |r| r.shape.thickness_max, 1e6),
-        ("h_centre (um)", |r| r.shape.thickness_centre, 1e6),
-        ("h_max/D", |r| r.shape.aspect_ratio, 1.0),
-        ("reduced volume", |r| r.shape.reduced_volume, 1.0),
-        ("E_total (1e-18 J)", |r| r.outcome.energy.total, 1e18),
-        ("iterations", |r| r.outcome.state.iter as f64, 1.0),
-        ("time (s)", |r| r.wall_s, 1.0),
-    ];
-    for (label, get, scale) in measures {
-        let v: Vec<f64> = conv.iter().map(get).collect();
-        let mut row = vec![label.to_string()];
-        row.extend(v.iter().map(|x| match label {
-            "iterations" => format!("{x:.0}"),
-            "time (s)" => format!("{x:.2}"),
-            _ => format!("{:.5}", x * scale),
-        }));
-        if matches!(label, "time (s)" | "iterations") {
-            row.push(String::new());
-        } else {
-            let p = ((v[0] - v[1]).abs() / (v[1] - v[2]).abs()).log2();
-            row.push(if p.is_finite() {
-                format!("{p:.2}")
-            } else {
-                "n/a".into()
-            });
-        }
-        ctable.row(row);
-    }
+    let (conv, ctable) = convergence_study(freqs, "paper", &[])?;
     println!(
         "Mesh convergence (paper model, geodesic meshes, {CONVERGENCE_METHOD} to {CONVERGENCE_TOLERANCE:e}; p = log2(|m1 - m2| / |m2 - m3|)):\n\n{}",
         ctable.markdown()
     );
+    // The same with kappa held (K_B = 8 sqrt(3) kappa / a on each mesh), kappa that of the
+    // paper's constants on its 774-node sphere: the cell converges with the mesh.
+    let paper_scene = erythro::Scene::load("paper", &[])?;
+    let kappa =
+        erythro::physics::Membrane::new(&paper_scene, &erythro::form::initial_mesh(&paper_scene)?)?
+            .physical
+            .kappa_j;
+    let held = [format!("model.kappa={kappa:e}")];
+    let (kconv, ktable) = convergence_study(freqs, "paper, kappa held", &held)?;
+    println!(
+        "Mesh convergence with kappa held at {kappa:.4e} J (K_B from kappa on each mesh):\n\n{}",
+        ktable.markdown()
+    );
+    type Measure = fn(&Relaxed) -> f64;
+    let shape: [(&str, Measure); 3] = [
+        ("D", |r| r.shape.diameter),
+        ("h_max", |r| r.shape.thickness_max),
+        ("h_centre", |r| r.shape.thickness_centre),
+    ];
+    // The criterion is between 2,562 and 10,242 nodes: coarser meshes (--finest 16) are not
+    // in the converged range yet.
+    for (name, get) in shape
+        .into_iter()
+        .filter(|_| kconv[1].mesh.n_vertices() >= 2562)
+    {
+        let (a, b) = (get(&kconv[1]), get(&kconv[2]));
+        let change = (b / a - 1.0).abs();
+        checks.push((
+            format!(
+                "kappa held: {name} changes by {:.2} % from {} to {} nodes (at most 1 %)",
+                100.0 * change,
+                kconv[1].mesh.n_vertices(),
+                kconv[2].mesh.n_vertices()
+            ),
+            change <= 0.01,
+        ));
+    }
 
     // Outputs.
     std::fs::create_dir_all(&args.out).with_context(|| format!("{}", args.out.display()))?;
@@ -437,6 +421,12 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
         freqs[2],
         ctable.markdown()
     );
+    let _ = writeln!(
+        md,
+        "With kappa held at {kappa:.4e} J (K_B = 8 sqrt(3) kappa / a on each mesh, `docs/model.md`, \
+         \"Physical moduli\"):\n\n{}",
+        ktable.markdown()
+    );
     let _ = writeln!(md, "## Cross-sections\n");
     for (name, file) in &pngs {
         let _ = writeln!(md, "![{name}]({file})\n");
@@ -460,6 +450,71 @@ pub fn run(args: &ValidateArgs) -> Result<()> {
 }
 
 /// `N nodes, K <steps>, T s, stopped by X`: the progress line of one relaxation.
+/// The paper scene relaxed on the geodesic meshes `(f, 0)` of `freqs`, with the `model`
+/// overrides, and the table of its measures with their observed order.
+fn convergence_study(
+    freqs: [u32; 3],
+    label: &str,
+    model: &[String],
+) -> Result<(Vec<Relaxed>, Table)> {
+    let mut conv = Vec::new();
+    for f in freqs {
+        let mut extra = vec![
+            "mesh.kind=\"geodesic\"".to_string(),
+            format!("mesh.geodesic=[{f},0]"),
+            format!("stop.relative_force={CONVERGENCE_TOLERANCE:e}"),
+            "stop.max_steps=100000".to_string(),
+        ];
+        extra.extend(model.iter().cloned());
+        let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
+        let (_, relaxed) =
+            run_scene_with_method("paper", &quiet_overrides(&extra), Some(CONVERGENCE_METHOD))
+                .with_context(|| format!("convergence run on geodesic ({f}, 0)"))?;
+        println!(
+            "  {label} on geodesic ({f},0): {}",
+            run_line(&relaxed, "iterations")
+        );
+        conv.push(relaxed);
+    }
+    let mut ctable = Table::new(&["measure"]);
+    for r in &conv {
+        ctable.header.push(format!("{} nodes", r.mesh.n_vertices()));
+    }
+    ctable.header.push("order p".into());
+    type Get = fn(&Relaxed) -> f64;
+    let measures: [(&str, Get, f64); 8] = [
+        ("D (um)", |r| r.shape.diameter, 1e6),
+        ("h_max (um)", |r| r.shape.thickness_max, 1e6),
+        ("h_centre (um)", |r| r.shape.thickness_centre, 1e6),
+        ("h_max/D", |r| r.shape.aspect_ratio, 1.0),
+        ("reduced volume", |r| r.shape.reduced_volume, 1.0),
+        ("E_total (1e-18 J)", |r| r.outcome.energy.total, 1e18),
+        ("iterations", |r| r.outcome.state.iter as f64, 1.0),
+        ("time (s)", |r| r.wall_s, 1.0),
+    ];
+    for (label, get, scale) in measures {
+        let v: Vec<f64> = conv.iter().map(get).collect();
+        let mut row = vec![label.to_string()];
+        row.extend(v.iter().map(|x| match label {
+            "iterations" => format!("{x:.0}"),
+            "time (s)" => format!("{x:.2}"),
+            _ => format!("{:.5}", x * scale),
+        }));
+        if matches!(label, "time (s)" | "iterations") {
+            row.push(String::new());
+        } else {
+            let p = ((v[0] - v[1]).abs() / (v[1] - v[2]).abs()).log2();
+            row.push(if p.is_finite() {
+                format!("{p:.2}")
+            } else {
+                "n/a".into()
+            });
+        }
+        ctable.row(row);
+    }
+    Ok((conv, ctable))
+}
+
 fn run_line(r: &Relaxed, steps: &str) -> String {
     format!(
         "{} nodes, {} {steps}, {:.2} s, stopped by {}",
