@@ -1,5 +1,5 @@
 //! Stanford PLY (`.ply`): ASCII or binary little-endian, with per-vertex data; ply-rs writes
-//! the ASCII form, [`read`] is erythro's own reader (clear errors with line and element).
+//! the ASCII form, `read` is erythro's own reader (clear errors with line and element).
 //!
 //! Written layout: `element vertex` with `double x, y, z` then one `double` property per
 //! point-data scalar and three (`name_x`, `name_y`, `name_z`) per vector; `element face`
