@@ -87,4 +87,12 @@ pub enum EnergyError {
         /// Those the CPU has, comma-separated.
         available: String,
     },
+    /// An external load that cannot act.
+    #[error("load {name:?}: {what}")]
+    InvalidLoad {
+        /// The load's name.
+        name: String,
+        /// What is wrong.
+        what: String,
+    },
 }

@@ -58,5 +58,7 @@ pub use model::{Backend, Model, PARALLEL_THRESHOLD, Parallelism};
 pub use moduli::Moduli;
 pub use reference::ReferenceState;
 pub use status::{Evaluation, MAX_TERMS, Status, TermEnergies};
-pub use terms::{Bending, Energy, GlobalArea, Helfrich, LocalArea, Stretching, Volume};
+pub use terms::{
+    Bending, Energy, ExternalLoad, GlobalArea, Helfrich, Load, LocalArea, Stretching, Volume,
+};
 pub use workspace::Workspace;

@@ -3,7 +3,9 @@
 mod common;
 
 use common::{R, icosphere, max_diff, max_norm, open_cap, perturbed};
-use erythro_energy::{Energy, Helfrich, Model, Moduli, Parallelism, Status, Workspace};
+use erythro_energy::{
+    Energy, ExternalLoad, Helfrich, Load, Model, Moduli, Parallelism, Status, Workspace,
+};
 use erythro_mesh::TriMesh;
 use erythro_mesh::generate::uniform_sphere;
 use erythro_mesh::nalgebra::{Point3, Rotation3, Vector3};
@@ -93,6 +95,68 @@ fd_tests! {
     fd_local_area => "E_a",
     fd_volume => "E_V",
     fd_helfrich => "E_H",
+}
+
+/// The paper's model with a balanced pair of constant forces and a harmonic trap: external
+/// loads, so not in [`every_term`] (they are not invariant under rigid motions).
+fn loaded(mesh: &TriMesh) -> Model {
+    let n = mesh.n_vertices();
+    let f = Vector3::new(3e-12, -1e-12, 2e-12);
+    let load = |name: &str, nodes: Vec<u32>, load| ExternalLoad::new(name, nodes, n, load).unwrap();
+    Model::new(mesh, Moduli::paper())
+        .unwrap()
+        .with_term(load("E_push", vec![0, 1, 2], Load::Force(f)))
+        .unwrap()
+        .with_term(load("E_pull", vec![5, 7], Load::Force(-f)))
+        .unwrap()
+        .with_term(load(
+            "E_trap",
+            vec![9, 11],
+            Load::Trap {
+                k: 1e-6,
+                p: Point3::new(R, 0.0, 0.0),
+            },
+        ))
+        .unwrap()
+}
+
+#[test]
+fn fd_external_loads() {
+    let mesh = icosphere(2, R);
+    let x = perturbed(&mesh, 0.03 * R, 13);
+    let model = loaded(&mesh);
+    for name in ["E_push", "E_pull", "E_trap"] {
+        check_fd_on(name, &mesh, &model, &x);
+    }
+    // A balanced pair of forces exerts no net force.
+    let mut ws = model.workspace();
+    let mut g = vec![Vector3::zeros(); x.len()];
+    for name in ["E_push", "E_pull"] {
+        model
+            .term(name)
+            .unwrap()
+            .accumulate_gradient(&x, &mut g, &mut ws);
+    }
+    let net: Vector3<f64> = g.iter().sum();
+    assert!(net.norm() < 1e-24, "{net:?}");
+}
+
+#[test]
+fn impossible_loads_are_named_errors() {
+    let e = |nodes: Vec<u32>, load| {
+        ExternalLoad::new("E_x", nodes, 10, load)
+            .unwrap_err()
+            .to_string()
+    };
+    let f = Load::Force(Vector3::new(1e-12, 0.0, 0.0));
+    assert!(e(vec![], f).contains("empty"));
+    assert!(e(vec![10], f).contains("node 10 is out of range"));
+    assert!(e(vec![1], Load::Force(Vector3::new(f64::NAN, 0.0, 0.0))).contains("not finite"));
+    let trap = Load::Trap {
+        k: -1.0,
+        p: Point3::origin(),
+    };
+    assert!(e(vec![1], trap).contains("\"E_x\""));
 }
 
 #[test]

@@ -4,7 +4,9 @@
 mod common;
 
 use common::{R, icosphere, max_diff, max_norm, open_cap, perturbed};
-use erythro_energy::{Backend, Helfrich, Isa, Model, Moduli, Parallelism, Status};
+use erythro_energy::{
+    Backend, ExternalLoad, Helfrich, Isa, Load, Model, Moduli, Parallelism, Status,
+};
 use erythro_mesh::TriMesh;
 use erythro_mesh::generate::uniform_sphere;
 use erythro_mesh::nalgebra::{Point3, Vector3};
@@ -119,6 +121,12 @@ parity_tests! {
     parity_helfrich => |m| Model::new(m, Moduli::paper())
         .and_then(|p| p.with_term(Helfrich::new(m, 2e-19, 1.0 / R)?))
         .unwrap(),
+    parity_external_load => |m| {
+        let load = Load::Trap { k: 1e-6, p: Point3::origin() };
+        Model::new(m, Moduli::paper())
+            .and_then(|p| p.with_term(ExternalLoad::new("E_trap", vec![0, 3], m.n_vertices(), load)?))
+            .unwrap()
+    },
 }
 
 /// Every instruction set and the reference terms report the same failure at the same
