@@ -1,7 +1,9 @@
 //! E_B, the dihedral bending of the hinges in the paper's working form (Eq 5), reference
 //! implementation.
 
-use super::{Energy, Workspace, add_normal_gradient, check_modulus, face_normal, is_degenerate};
+use super::{
+    Energy, Workspace, add_normal_gradient, check_modulus, face_normal, face_sides, is_degenerate,
+};
 use crate::FOLD_TOLERANCE;
 use crate::error::EnergyError;
 use crate::status::Status;
@@ -134,7 +136,7 @@ impl Energy for Bending {
         }
         if let Some(g) = grad {
             for (s, &face) in scratch.iter().zip(&self.faces) {
-                let (_, e1, e2) = face_normal(x, face);
+                let (e1, e2) = face_sides(x, face);
                 add_normal_gradient(g, face, &e1, &e2, &Vector3::from(s.w));
             }
         }

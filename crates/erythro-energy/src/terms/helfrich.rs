@@ -1,9 +1,12 @@
 //! E_H, Helfrich bending with spontaneous curvature in Juelicher's discretisation,
 //! reference implementation.
 
-use super::{Energy, Workspace, add_normal_gradient, check_modulus, face_normal, is_degenerate};
+use super::{
+    Energy, Workspace, add_normal_gradient, check_modulus, face_normal, face_sides, is_degenerate,
+};
 use crate::error::EnergyError;
 use crate::status::Status;
+use bytemuck::Zeroable;
 use erythro_mesh::TriMesh;
 use erythro_mesh::nalgebra::{Point3, Vector3};
 
@@ -53,8 +56,20 @@ struct VertexScratch {
     m: f64,
 }
 
+/// Per hinge, from the curvature pass for the gradient pass: the unit edge vector e (from i
+/// to j), the length l (m) and the dihedral angle theta (rad); all 0 for an edge of zero
+/// length, which has no direction.
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+struct HingeScratch {
+    e: [f64; 3],
+    l: f64,
+    theta: f64,
+}
+
 const FACE: usize = size_of::<FaceScratch>() / size_of::<f64>();
 const VERTEX: usize = size_of::<VertexScratch>() / size_of::<f64>();
+const HINGE: usize = size_of::<HingeScratch>() / size_of::<f64>();
 
 impl Helfrich {
     /// The Helfrich energy of `mesh` (closed or not; only interior edges bend) with bending
@@ -121,10 +136,13 @@ impl Energy for Helfrich {
         ws: &mut Workspace,
     ) -> (f64, Status) {
         let (nf, nv) = (self.faces.len(), self.n_vertices);
-        let scratch = ws.scratch(FACE * nf + VERTEX * nv);
-        let (fs, vs) = scratch.split_at_mut(FACE * nf);
+        let nh = self.hinges.len();
+        let scratch = ws.scratch(FACE * nf + VERTEX * nv + HINGE * nh);
+        let (fs, rest) = scratch.split_at_mut(FACE * nf);
+        let (vs, hs) = rest.split_at_mut(VERTEX * nv);
         let fs: &mut [FaceScratch] = bytemuck::cast_slice_mut(fs);
         let vs: &mut [VertexScratch] = bytemuck::cast_slice_mut(vs);
+        let hs: &mut [HingeScratch] = bytemuck::cast_slice_mut(hs);
         vs.fill(VertexScratch { area: 0.0, m: 0.0 });
         let mut status = Status::Ok;
         // Faces: unit normals and the barycentric vertex areas.
@@ -147,18 +165,28 @@ impl Energy for Helfrich {
             }
         }
         // Hinges: the integrated mean curvature of their two vertices.
-        let edge = |i: u32, j: u32| x[j as usize] - x[i as usize];
         let normals = |fs: &[FaceScratch], f1: u32, f2: u32| {
             (
                 Vector3::from(fs[f1 as usize].n),
                 Vector3::from(fs[f2 as usize].n),
             )
         };
-        for &[i, j, f1, f2] in &self.hinges {
-            let d = edge(i, j);
+        for (h, &[i, j, f1, f2]) in hs.iter_mut().zip(&self.hinges) {
+            let d = x[j as usize] - x[i as usize];
             let l = d.norm();
-            let (n1, n2) = normals(fs, f1, f2);
-            let m = 0.25 * l * Self::angle(&n1, &n2, &(d / l));
+            *h = if l > 0.0 {
+                let e = d / l;
+                let (n1, n2) = normals(fs, f1, f2);
+                let theta = Self::angle(&n1, &n2, &e);
+                HingeScratch {
+                    e: e.into(),
+                    l,
+                    theta,
+                }
+            } else {
+                HingeScratch::zeroed()
+            };
+            let m = 0.25 * h.l * h.theta;
             vs[i as usize].m += m;
             vs[j as usize].m += m;
         }
@@ -181,17 +209,11 @@ impl Energy for Helfrich {
             return (energy, status);
         };
         // Hinges again: d(l theta)/dx through the edge length and the two normals.
-        for &[i, j, f1, f2] in &self.hinges {
-            let d = edge(i, j);
-            let l = d.norm();
-            if l == 0.0 {
-                continue;
-            }
-            let e = d / l;
+        for (h, &[i, j, f1, f2]) in hs.iter().zip(&self.hinges) {
+            let (e, l) = (Vector3::from(h.e), h.l);
             let (n1, n2) = normals(fs, f1, f2);
-            let theta = Self::angle(&n1, &n2, &e);
             let w = 0.25 * (vs[i as usize].m + vs[j as usize].m);
-            let dl = e * (w * theta);
+            let dl = e * (w * h.theta);
             g[j as usize] += dl;
             g[i as usize] -= dl;
             let (s1, s2) = (fs[f1 as usize].inv_len, fs[f2 as usize].inv_len);
@@ -207,7 +229,7 @@ impl Energy for Helfrich {
         for (s, &face) in fs.iter().zip(&self.faces) {
             let de_da: f64 = face.iter().map(|&v| vs[v as usize].area).sum::<f64>() / 3.0;
             let w = Vector3::from(s.w) + Vector3::from(s.n) * (0.5 * de_da);
-            let (_, e1, e2) = face_normal(x, face);
+            let (e1, e2) = face_sides(x, face);
             add_normal_gradient(g, face, &e1, &e2, &w);
         }
         (energy, status)

@@ -83,15 +83,21 @@ pub trait Energy: Send + Sync + std::fmt::Debug {
     }
 }
 
-/// The unnormalised normal N = (b - a) x (c - a) (m^2) of face `f` with corners `[a, b, c]`,
-/// the corners' positions and the edge vectors b - a and c - a (m).
+/// The sides b - a and c - a (m) of the face with corners `[a, b, c]`.
+#[inline]
+pub(crate) fn face_sides(x: &[Point3<f64>], face: [u32; 3]) -> (Vector3<f64>, Vector3<f64>) {
+    let [a, b, c] = face.map(|v| x[v as usize]);
+    (b - a, c - a)
+}
+
+/// The unnormalised normal N = (b - a) x (c - a) (m^2) of the face with corners
+/// `[a, b, c]`, and its sides b - a and c - a (m).
 #[inline]
 pub(crate) fn face_normal(
     x: &[Point3<f64>],
     face: [u32; 3],
 ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
-    let [a, b, c] = face.map(|v| x[v as usize]);
-    let (e1, e2) = (b - a, c - a);
+    let (e1, e2) = face_sides(x, face);
     (e1.cross(&e2), e1, e2)
 }
 
