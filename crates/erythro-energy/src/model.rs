@@ -252,12 +252,6 @@ impl Model {
         self.rebuild()
     }
 
-    /// [`Model::with_term`] for a term that is shared already.
-    pub fn with_shared_term(mut self, term: Arc<dyn Energy>) -> Result<Self, EnergyError> {
-        self.push_term(term)?;
-        self.rebuild()
-    }
-
     fn push_term(&mut self, term: Arc<dyn Energy>) -> Result<(), EnergyError> {
         if self.terms.len() >= MAX_TERMS {
             return Err(EnergyError::TooManyTerms { max: MAX_TERMS });
