@@ -197,30 +197,8 @@ fn escape(cell: &str) -> String {
     cell.replace('|', "\\|")
 }
 
-/// SplitMix64: a small seeded generator for reproducible perturbations.
-#[derive(Debug, Clone)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A generator from `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [-1, 1).
-    pub fn symmetric(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-}
+/// SplitMix64, the same generator the test suites use.
+pub use erythro_testkit::SplitMix64;
 
 /// `x` formatted with `digits` decimals after scaling to micrometres.
 pub fn um(x: f64, digits: usize) -> String {
