@@ -6,7 +6,7 @@ use crate::scene::{Scene, SceneError};
 use erythro_energy::physical::{
     k_b_from_kappa, k_s_from_mu, kappa_from_k_b, mean_edge, mu_from_k_s,
 };
-use erythro_energy::{EnergyError, Helfrich, Model, Moduli, ReferenceState};
+use erythro_energy::{EnergyError, Helfrich, Model, Moduli};
 use erythro_mesh::TriMesh;
 use serde::Serialize;
 
@@ -133,7 +133,7 @@ impl Membrane {
         validate(scene, &scene.name)?;
         let m = &scene.model;
         let bending = m.bending.clone().unwrap_or_else(|| "paper".to_owned());
-        let edge = mean_edge(&ReferenceState::from_mesh(reference));
+        let edge = mean_edge(&reference.edge_lengths());
         let k_s = m.mu.map_or(m.k_s, k_s_from_mu);
         let (k_b, kappa) = match (bending.as_str(), m.kappa) {
             ("helfrich", kappa) => (0.0, kappa.unwrap_or(0.0)),

@@ -47,8 +47,8 @@ pub fn kappa_from_k_b(k_b: f64, edge: f64) -> f64 {
     k_b * edge / (8.0 * 3f64.sqrt())
 }
 
-/// The mean rest edge length a (m) of a reference state: the length scale of the mappings.
-pub fn mean_edge(reference: &crate::ReferenceState) -> f64 {
-    let l = reference.edge_lengths();
+/// The mean of rest edge lengths `l` (m), such as [`crate::ReferenceState::edge_lengths`]: the
+/// length scale a of the mappings (0 for no edges).
+pub fn mean_edge(l: &[f64]) -> f64 {
     l.iter().sum::<f64>() / l.len().max(1) as f64
 }

@@ -26,7 +26,7 @@ fn dihedral_bending_from_kappa_gives_eight_pi_kappa_on_a_sphere() {
     let kappa = 2e-19;
     for (m, r) in [(8, 3.27e-6), (16, 3.27e-6), (32, 3.27e-6), (16, 1e-6)] {
         let mesh = geodesic(m, 0, r).unwrap();
-        let k_b = k_b_from_kappa(kappa, mean_edge(&ReferenceState::from_mesh(&mesh)));
+        let k_b = k_b_from_kappa(kappa, mean_edge(&mesh.edge_lengths()));
         let model = Model::new(&mesh, only(0.0, k_b)).unwrap();
         let e = model
             .energy(mesh.positions(), &mut model.workspace())

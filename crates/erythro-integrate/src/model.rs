@@ -19,8 +19,7 @@ pub struct ModelProblem<'m> {
 impl<'m> ModelProblem<'m> {
     /// Wraps `model` with a fresh workspace.
     pub fn new(model: &'m Model) -> Self {
-        let l0 = model.reference().edge_lengths();
-        let mean_edge = l0.iter().sum::<f64>() / l0.len().max(1) as f64;
+        let mean_edge = erythro_energy::physical::mean_edge(model.reference().edge_lengths());
         Self {
             model,
             ws: model.workspace(),
