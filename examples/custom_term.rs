@@ -13,6 +13,10 @@ use erythro::mesh::nalgebra::{Point3, Vector3};
 
 /// Harmonic traps: `E = 1/2 k sum_i |x_i - p_i|^2` over the trapped nodes i, with
 /// stiffness `k` (N/m) and trap centres `p_i` (m). The gradient on node i is `k (x_i - p_i)`.
+///
+/// erythro-energy's own `ExternalLoad` traps a node set on one point (or pulls it with a
+/// constant force); this term, a centre per node, is written here to show how a term of your
+/// own joins the model.
 #[derive(Debug, Clone)]
 pub struct Traps {
     /// The trapped nodes (vertex indices) and their trap centres p_i (m).
