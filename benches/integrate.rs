@@ -9,12 +9,13 @@
 //! method before it is timed.
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use erythro::energy::{Model, Moduli, Parallelism};
-use erythro::integrate::nalgebra::{Point3, Vector3};
+use erythro::integrate::nalgebra::Point3;
 use erythro::integrate::{
-    Energy, EvalFailure, Executor, ForceTolerance, Lbfgs, Method, MethodSettings, ModelProblem,
-    Perturbation, Problem, SaddleCheck, StopCriteria,
+    Executor, ForceTolerance, Lbfgs, Method, MethodSettings, ModelProblem, Perturbation,
+    SaddleCheck, StopCriteria,
 };
 use erythro::mesh::{TriMesh, measure, uniform_sphere};
+use erythro_testkit::Bowl;
 use std::hint::black_box;
 use std::path::PathBuf;
 
@@ -106,37 +107,8 @@ fn to_equilibrium(c: &mut Criterion) {
     g.finish();
 }
 
-/// A separable quadratic with 3 x 774 unknowns whose evaluation is far cheaper than the
-/// membrane's, so that the time per L-BFGS iteration is the method's own overhead.
-struct Bowl {
-    k: Vec<f64>,
-}
-
-impl Problem for Bowl {
-    type Terms = ();
-    fn n_vertices(&self) -> usize {
-        self.k.len()
-    }
-    fn gradient_into(
-        &mut self,
-        x: &[Point3<f64>],
-        g: &mut [Vector3<f64>],
-    ) -> Result<(), EvalFailure> {
-        for ((g, x), k) in g.iter_mut().zip(x).zip(&self.k) {
-            *g = x.coords * *k;
-        }
-        Ok(())
-    }
-    fn energy(&mut self, x: &[Point3<f64>]) -> Result<Energy<()>, EvalFailure> {
-        let total = x
-            .iter()
-            .zip(&self.k)
-            .map(|(x, k)| 0.5 * k * x.coords.norm_squared())
-            .sum();
-        Ok(Energy { total, terms: () })
-    }
-}
-
+/// L-BFGS on a separable quadratic with 3 x 774 unknowns (erythro-testkit's `Bowl`) whose
+/// evaluation is far cheaper than the membrane's: the time per iteration is the method's own.
 fn lbfgs_overhead(c: &mut Criterion) {
     let n = 774;
     let k: Vec<f64> = (0..n).map(|i| 1.0 + 999.0 * i as f64 / n as f64).collect();
@@ -148,14 +120,20 @@ fn lbfgs_overhead(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function(BenchmarkId::new("bowl_300_iterations", n), |b| {
         b.iter(|| {
-            let out = Executor::new(Bowl { k: k.clone() }, Lbfgs::new())
-                .with_criteria(
-                    StopCriteria::default()
-                        .without_max_force()
-                        .with_max_steps(iters),
-                )
-                .run(black_box(&x0))
-                .unwrap();
+            let out = Executor::new(
+                Bowl {
+                    k: k.clone(),
+                    limit: f64::INFINITY,
+                },
+                Lbfgs::new(),
+            )
+            .with_criteria(
+                StopCriteria::default()
+                    .without_max_force()
+                    .with_max_steps(iters),
+            )
+            .run(black_box(&x0))
+            .unwrap();
             assert_eq!(out.state.iter, iters);
             out
         })

@@ -43,7 +43,7 @@ impl Problem for Bowl {
         g: &mut [Vector3<f64>],
     ) -> Result<(), EvalFailure> {
         for ((g, x), k) in g.iter_mut().zip(x).zip(&self.k) {
-            if x.coords.norm() > self.limit {
+            if x.coords.norm_squared() > self.limit * self.limit {
                 return Err(EvalFailure::NonFinite);
             }
             *g = x.coords * *k;
